@@ -1,0 +1,47 @@
+"""Turn decoded messages into plain JSON-ready values (for ``navd decode``).
+
+Dataclasses become dicts with a leading ``"type"`` key holding the class name;
+enums become their names; bytes become lowercase hex; NaN and infinities become
+the strings ``"NaN"``, ``"Infinity"`` and ``"-Infinity"`` so that the output is
+strict JSON. Integers stay integers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from typing import Any
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Recursively convert ``obj`` to JSON-ready builtins."""
+    if isinstance(obj, enum.Enum):
+        return obj.name
+    if isinstance(obj, bool) or obj is None or isinstance(obj, (int, str)):
+        return obj
+    if isinstance(obj, float):
+        if math.isnan(obj):
+            return "NaN"
+        if math.isinf(obj):
+            return "Infinity" if obj > 0 else "-Infinity"
+        return obj
+    if isinstance(obj, (bytes, bytearray, memoryview)):
+        return bytes(obj).hex()
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        custom = getattr(obj, "to_json", None)
+        if callable(custom):
+            return to_jsonable(custom())
+        out: dict[str, Any] = {"type": type(obj).__name__}
+        for f in dataclasses.fields(obj):
+            if f.name.startswith("_"):
+                continue
+            out[f.name] = to_jsonable(getattr(obj, f.name))
+        return out
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if hasattr(obj, "tolist"):  # numpy scalars/arrays, should they appear
+        return to_jsonable(obj.tolist())
+    return str(obj)

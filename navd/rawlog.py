@@ -1,0 +1,254 @@
+"""The raw log: every byte each device sent (and what we sent it), timestamped.
+
+One format serves the simulator's output, the daemon's recorder and ``navd replay``.
+
+Layout (all integers little-endian)::
+
+    line 1   b"#navd-rawlog v1 " + JSON object + b"\\n"     (self-description)
+    records  MAGIC(2) KIND(u8) STREAM(u8) FLAGS(u16) T_NS(i64) LEN(u32)
+             PAYLOAD[LEN] CRC32(u32 over KIND..PAYLOAD)
+
+* ``MAGIC`` is ``b"\\xabR"``. ``T_NS`` is the receive time in nanoseconds on the
+  host's monotonic clock (simulation time for simulated logs).
+* ``KIND`` 0 = ``DATA`` (device bytes; ``FLAGS`` bit 0 set = host-to-device),
+  1 = ``STREAM`` (JSON declaring a stream id: name, protocol, transport), 2 =
+  ``NOTE`` (JSON: an event such as a reconnect or a rotation).
+* Streams are declared in-band, again at the start of every file after a rotation,
+  so each file stands alone.
+* The file is only ever appended to, one ``write`` per record, so a crash (even
+  SIGKILL) leaves every complete record readable; the reader stops cleanly at a
+  torn tail and resynchronises on ``MAGIC`` past a corrupt record.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Any, BinaryIO, Final
+
+MAGIC: Final = b"\xabR"
+HEADER_PREFIX: Final = b"#navd-rawlog v1 "
+_REC = struct.Struct("<2sBBHqI")
+_CRC = struct.Struct("<I")
+MAX_PAYLOAD: Final = 1 << 20
+MAX_HEADER_LINE: Final = 64 * 1024
+FLAG_TX: Final = 0x0001
+
+
+class RecordKind(IntEnum):
+    """What a record holds."""
+
+    DATA = 0
+    STREAM = 1
+    NOTE = 2
+
+
+@dataclass(frozen=True, slots=True)
+class StreamInfo:
+    """A stream declaration: which device a stream id carries."""
+
+    id: int
+    name: str
+    protocol: str
+    transport: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form stored in a STREAM record."""
+        return {"id": self.id, "name": self.name, "protocol": self.protocol,
+                "transport": self.transport, **({"extra": self.extra} if self.extra else {})}
+
+
+@dataclass(frozen=True, slots=True)
+class Record:
+    """One decoded log record."""
+
+    kind: RecordKind
+    stream: int
+    t_ns: int
+    payload: bytes
+    flags: int = 0
+
+    @property
+    def t(self) -> float:
+        """Time in seconds."""
+        return self.t_ns * 1e-9
+
+    @property
+    def tx(self) -> bool:
+        """True for bytes the host sent to the device."""
+        return bool(self.flags & FLAG_TX)
+
+
+def header_line(meta: dict[str, Any] | None = None) -> bytes:
+    """The first line of a log file."""
+    doc = {"format": "navd-rawlog", "version": 1,
+           "record": "MAGIC(2)=ab52 KIND(u8) STREAM(u8) FLAGS(u16) T_NS(i64) LEN(u32) "
+                     "PAYLOAD CRC32(u32), little-endian",
+           **(meta or {})}
+    return HEADER_PREFIX + json.dumps(doc, sort_keys=True).encode() + b"\n"
+
+
+def encode_record(
+    kind: RecordKind, stream: int, t_ns: int, payload: bytes, flags: int = 0
+) -> bytes:
+    """Bytes of one record."""
+    if len(payload) > MAX_PAYLOAD:
+        raise ValueError(f"record payload {len(payload)} > {MAX_PAYLOAD}")
+    if not 0 <= stream <= 255:
+        raise ValueError(f"stream id {stream} out of range 0..255")
+    head = _REC.pack(MAGIC, int(kind), stream, flags, t_ns, len(payload))
+    crc = zlib.crc32(head[2:] + payload) & 0xFFFFFFFF
+    return head + payload + _CRC.pack(crc)
+
+
+def encode_stream(info: StreamInfo, t_ns: int = 0) -> bytes:
+    """A STREAM record declaring ``info``."""
+    return encode_record(RecordKind.STREAM, info.id, t_ns,
+                         json.dumps(info.to_json(), sort_keys=True).encode())
+
+
+@dataclass(slots=True)
+class ReadStats:
+    """What the reader met besides good records."""
+
+    records: int = 0
+    corrupt_records: int = 0
+    bytes_skipped: int = 0
+    truncated_tail_bytes: int = 0
+
+
+class RawLogReader:
+    """Sans-IO reader: feed bytes, iterate records. Bounded, never raises on content."""
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+        self._header_done = False
+        self.header: dict[str, Any] = {}
+        self.streams: dict[int, StreamInfo] = {}
+        self.stats = ReadStats()
+
+    def feed(self, data: bytes) -> Iterator[Record]:
+        """Add ``data`` and yield every complete record now available."""
+        self._buf += data
+        if not self._header_done:
+            nl = self._buf.find(b"\n")
+            if nl < 0:
+                if len(self._buf) > MAX_HEADER_LINE:
+                    self._header_done = True  # no header: read records anyway
+                return
+            line = bytes(self._buf[: nl + 1])
+            if line.startswith(HEADER_PREFIX):
+                try:
+                    self.header = json.loads(line[len(HEADER_PREFIX):])
+                except ValueError:
+                    self.header = {}
+                del self._buf[: nl + 1]
+            self._header_done = True
+        yield from self._records()
+
+    def _records(self) -> Iterator[Record]:
+        buf = self._buf
+        while True:
+            start = buf.find(MAGIC)
+            if start < 0:
+                keep = 1 if buf[-1:] == MAGIC[:1] else 0
+                self.stats.bytes_skipped += len(buf) - keep
+                del buf[: len(buf) - keep]
+                return
+            if start:
+                self.stats.bytes_skipped += start
+                del buf[:start]
+            if len(buf) < _REC.size:
+                return
+            _, kind, stream, flags, t_ns, length = _REC.unpack_from(buf)
+            if length > MAX_PAYLOAD or kind not in (0, 1, 2):
+                self._skip_corrupt()
+                continue
+            end = _REC.size + length + _CRC.size
+            if len(buf) < end:
+                return
+            (crc,) = _CRC.unpack_from(buf, end - _CRC.size)
+            if zlib.crc32(memoryview(buf)[2 : end - _CRC.size]) & 0xFFFFFFFF != crc:
+                self._skip_corrupt()
+                continue
+            payload = bytes(buf[_REC.size : end - _CRC.size])
+            del buf[:end]
+            rec = Record(RecordKind(kind), stream, t_ns, payload, flags)
+            self.stats.records += 1
+            if rec.kind is RecordKind.STREAM:
+                self._declare(rec)
+            yield rec
+
+    def _skip_corrupt(self) -> None:
+        self.stats.corrupt_records += 1
+        self.stats.bytes_skipped += 1
+        del self._buf[:1]
+
+    def _declare(self, rec: Record) -> None:
+        try:
+            doc = json.loads(rec.payload)
+            self.streams[rec.stream] = StreamInfo(
+                id=rec.stream, name=str(doc.get("name", rec.stream)),
+                protocol=str(doc.get("protocol", "")), transport=str(doc.get("transport", "")),
+                extra=dict(doc.get("extra", {})))
+        except (ValueError, AttributeError, TypeError):
+            self.stats.corrupt_records += 1
+
+    def close(self) -> None:
+        """End of input: whatever is left is a torn tail."""
+        self.stats.truncated_tail_bytes += len(self._buf)
+        self._buf.clear()
+
+
+def read_file(path: str, chunk: int = 1 << 20) -> tuple[list[Record], RawLogReader]:
+    """Read a whole log file; returns its records and the reader (streams, stats)."""
+    reader = RawLogReader()
+    records: list[Record] = []
+    with open(path, "rb") as fh:
+        while data := fh.read(chunk):
+            records.extend(reader.feed(data))
+    reader.close()
+    return records, reader
+
+
+class RawLogWriter:
+    """Append records to an open binary file, one ``write`` each (crash safe)."""
+
+    def __init__(self, fh: BinaryIO, streams: list[StreamInfo] | None = None,
+                 meta: dict[str, Any] | None = None) -> None:
+        self._fh = fh
+        self.streams: dict[int, StreamInfo] = {}
+        self.bytes_written = 0
+        self._write(header_line(meta))
+        for info in streams or []:
+            self.declare(info)
+
+    def _write(self, data: bytes) -> None:
+        self._fh.write(data)
+        self._fh.flush()
+        self.bytes_written += len(data)
+
+    def declare(self, info: StreamInfo, t_ns: int = 0) -> None:
+        """Declare a stream id (also after rotation)."""
+        self.streams[info.id] = info
+        self._write(encode_stream(info, t_ns))
+
+    def data(self, stream: int, t_ns: int, payload: bytes, tx: bool = False) -> None:
+        """Record device bytes received (or sent, ``tx=True``) at ``t_ns``."""
+        for i in range(0, len(payload), MAX_PAYLOAD):
+            self._write(encode_record(RecordKind.DATA, stream, t_ns, payload[i : i + MAX_PAYLOAD],
+                                      FLAG_TX if tx else 0))
+
+    def note(self, t_ns: int, event: dict[str, Any], stream: int = 0) -> None:
+        """Record an event (JSON)."""
+        self._write(encode_record(RecordKind.NOTE, stream, t_ns,
+                                  json.dumps(event, sort_keys=True).encode()))
+
+    def close(self) -> None:
+        """Close the file."""
+        self._fh.close()
