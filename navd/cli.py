@@ -40,7 +40,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script."""
     try:
         parser, modules = build_parser()
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            # argparse leaves an optional positional behind an option unparsed
+            # (`navd decode dvl --serial FILE`); let the sub-command take it.
+            take = getattr(modules.get(args.command), "take_extra", None)
+            if take is None or not take(args, extra):
+                parser.error(f"unrecognized arguments: {' '.join(extra)}")
         if not args.command:
             parser.print_help(sys.stderr)
             return 2

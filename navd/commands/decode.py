@@ -35,6 +35,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="dvl only: the capture is the serial protocol, not TCP JSON")
 
 
+def take_extra(args: argparse.Namespace, extra: list[str]) -> bool:
+    """Accept a FILE given after the options."""
+    if len(extra) == 1 and args.file == "-" and not extra[0].startswith("-"):
+        args.file = extra[0]
+        return True
+    return False
+
+
 def make_decoder(protocol: str, serial: bool = False) -> Any:
     """A fresh decoder for ``protocol``."""
     mod = importlib.import_module(DECODERS[protocol])

@@ -1,0 +1,275 @@
+"""Tables mapping JSON objects to messages and back (DOCS-JSON §3-§5).
+
+Each spec maps a JSON key to ``(attribute, converter, required)``. The same
+tables drive decoding (``build``) and encoding (``to_object``). A known key with
+a value of the wrong type raises :class:`Invalid`, which the decoder turns into a
+``FrameError("malformed")``. Unknown keys go to ``extra``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, Final
+
+from drivers.waterlinked.messages import (
+    Command,
+    Message,
+    PositionLocal,
+    Response,
+    Transducer,
+    UnknownReport,
+    VelocityReport,
+)
+
+
+class Invalid(ValueError):
+    """A known key holds a value of the wrong type or shape."""
+
+
+Conv = Callable[[Any], Any]
+Spec = dict[str, tuple[str, Conv, bool]]
+
+
+def _float(v: Any) -> float:
+    # §11: accept ints where floats are expected ("vx":0, "altitude":-1); NaN and
+    # Infinity literals arrive as float already (Python's json accepts them).
+    t = type(v)
+    if t is float:
+        return v  # type: ignore[no-any-return]
+    if t is int:
+        return float(v)
+    raise Invalid(f"expected a number, got {type(v).__name__}")
+
+
+def _int(v: Any) -> int:
+    if type(v) is int:
+        return v
+    if type(v) is float and v.is_integer():
+        return int(v)
+    raise Invalid(f"expected an integer, got {type(v).__name__}")
+
+
+def _bool(v: Any) -> bool:
+    if type(v) is bool:
+        return v
+    raise Invalid(f"expected a boolean, got {type(v).__name__}")
+
+
+def _str(v: Any) -> str:
+    if type(v) is str:
+        return v
+    raise Invalid(f"expected a string, got {type(v).__name__}")
+
+
+def _any(v: Any) -> Any:
+    return v
+
+
+def _dict(v: Any) -> dict[str, Any]:
+    if type(v) is dict:
+        return v
+    raise Invalid(f"expected an object, got {type(v).__name__}")
+
+
+def _covariance(v: Any) -> tuple[tuple[float, ...], ...]:
+    """3x3 list of lists, (m/s)^2, row-major (DOCS-JSON, json_v3+)."""
+    if type(v) is not list or len(v) != 3:
+        raise Invalid("covariance must be a 3x3 list of lists")
+    rows = []
+    for row in v:
+        if type(row) is not list or len(row) != 3:
+            raise Invalid("covariance must be a 3x3 list of lists")
+        rows.append((_float(row[0]), _float(row[1]), _float(row[2])))
+    return tuple(rows)
+
+
+TRANSDUCER: Final[Spec] = {
+    "id": ("id", _int, True),
+    "velocity": ("velocity", _float, True),
+    "distance": ("distance", _float, True),
+    "rssi": ("rssi", _float, False),
+    "nsd": ("nsd", _float, False),
+    "beam_valid": ("beam_valid", _bool, False),
+}
+
+
+def _transducers(v: Any) -> tuple[Transducer, ...]:
+    if type(v) is not list:
+        raise Invalid("transducers must be a list")
+    return tuple(build(Transducer, TRANSDUCER, _dict(t)) for t in v)
+
+
+#: Key order is the docs' example order (DOCS-JSON §3), used when encoding.
+VELOCITY: Final[Spec] = {
+    "time": ("time", _float, False),
+    "vx": ("vx", _float, True),
+    "vy": ("vy", _float, True),
+    "vz": ("vz", _float, True),
+    "fom": ("fom", _float, False),
+    "covariance": ("covariance", _covariance, False),
+    "altitude": ("altitude", _float, False),
+    "transducers": ("transducers", _transducers, False),
+    "velocity_valid": ("velocity_valid", _bool, True),
+    "status": ("status", _int, False),
+    "format": ("format", _str, False),
+    "time_of_validity": ("time_of_validity", _int, False),
+    "time_of_transmission": ("time_of_transmission", _int, False),
+}
+
+POSITION: Final[Spec] = {
+    "ts": ("ts", _float, False),
+    "x": ("x", _float, True),
+    "y": ("y", _float, True),
+    "z": ("z", _float, True),
+    "std": ("std", _float, False),
+    "roll": ("roll", _float, False),
+    "pitch": ("pitch", _float, False),
+    "yaw": ("yaw", _float, False),
+    "status": ("status", _int, False),
+    "format": ("format", _str, False),
+}
+#: Early json_v2 docs used ``pos_std`` and the typo ``jaw`` (DOCS c7dfcb1, §1).
+POSITION_ALIASES: Final = {"pos_std": "std", "jaw": "yaw"}
+
+RESPONSE: Final[Spec] = {
+    "response_to": ("response_to", _str, True),
+    "success": ("success", _bool, True),
+    "error_message": ("error_message", _str, False),
+    "result": ("result", _any, False),
+    "format": ("format", _str, False),
+}
+
+COMMAND: Final[Spec] = {
+    "command": ("command", _str, True),
+    "parameters": ("parameters", _dict, False),
+}
+
+_SKIP: Final = frozenset({"type"})
+
+
+def build(cls: type[Any], spec: Spec, obj: dict[str, Any], **fixed: Any) -> Any:
+    """Construct ``cls`` from ``obj`` using ``spec``; unknown keys go to ``extra``."""
+    kw: dict[str, Any] = {}
+    extra: dict[str, Any] = {}
+    for key, value in obj.items():
+        entry = spec.get(key)
+        if entry is None:
+            if key not in _SKIP:
+                extra[key] = value
+            continue
+        attr, conv, required = entry
+        if value is None and not required:
+            continue
+        kw[attr] = conv(value)
+    for key, (attr, _, required) in spec.items():
+        if required and attr not in kw:
+            # json_v1 reports may lack velocity_valid: treat as not valid (§7 gating)
+            if attr == "velocity_valid":
+                kw[attr] = False
+                continue
+            raise Invalid(f"missing required key {key!r}")
+    if "error_message" in kw and kw["error_message"] is None:
+        kw["error_message"] = ""
+    return cls(**kw, extra=extra, **fixed)
+
+
+def _velocity(obj: dict[str, Any], water: bool) -> VelocityReport:
+    return build(VelocityReport, VELOCITY, obj, water=water)  # type: ignore[no-any-return]
+
+
+def _position(obj: dict[str, Any]) -> PositionLocal:
+    for old, new in POSITION_ALIASES.items():
+        if old in obj and new not in obj:
+            obj = {(new if k == old else k): v for k, v in obj.items()}
+    return build(PositionLocal, POSITION, obj)  # type: ignore[no-any-return]
+
+
+def _response(obj: dict[str, Any]) -> Response:
+    return build(Response, RESPONSE, obj)  # type: ignore[no-any-return]
+
+
+def _command(obj: dict[str, Any]) -> Command:
+    return build(Command, COMMAND, obj)  # type: ignore[no-any-return]
+
+
+#: Dispatch on ``type`` (DOCS-JSON; §11: velocity, velocity_water, position_local, response).
+BY_TYPE: Final[dict[str, Callable[[dict[str, Any]], Message]]] = {
+    "velocity": lambda o: _velocity(o, water=False),
+    "velocity_water": lambda o: _velocity(o, water=True),
+    "position_local": _position,
+    "response": _response,
+}
+
+#: Without ``type`` (json_v1, host commands) dispatch on key presence (§1: "time"/"vx"
+#: means velocity). First matching row wins.
+BY_KEYS: Final[tuple[tuple[tuple[str, ...], Callable[[dict[str, Any]], Message]], ...]] = (
+    (("command",), _command),
+    (("response_to",), _response),
+    (("vx", "vy", "vz"), lambda o: _velocity(o, water=False)),
+    (("x", "y", "z"), _position),
+)
+
+
+def from_object(obj: dict[str, Any]) -> Message:
+    """The message for one decoded JSON object (raises :class:`Invalid`)."""
+    kind = obj.get("type")
+    if kind is not None:
+        if type(kind) is not str:
+            raise Invalid("'type' is not a string")
+        maker = BY_TYPE.get(kind)
+        return maker(obj) if maker else UnknownReport(kind, obj)
+    for keys, maker in BY_KEYS:
+        if all(k in obj for k in keys):
+            return maker(obj)
+    return UnknownReport(None, obj)
+
+
+# ----------------------------------------------------------------------------- encode
+
+def _put(out: dict[str, Any], msg: Any, spec: Spec) -> None:
+    for key, (attr, _, _) in spec.items():
+        value = getattr(msg, attr)
+        if value is not None:
+            out[key] = value
+
+
+def _transducer_obj(t: Transducer) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    _put(out, t, TRANSDUCER)
+    out.update((k, v) for k, v in t.extra.items() if k not in out)
+    return out
+
+
+#: Formats whose reports carry no ``type`` key (json_v1, §1).
+UNTYPED_FORMATS: Final = frozenset({"json_v1"})
+
+
+def to_object(msg: Message) -> dict[str, Any]:
+    """The JSON object for ``msg`` (raises ``ValueError`` if it has no JSON form)."""
+    out: dict[str, Any] = {}
+    if isinstance(msg, VelocityReport):
+        _put(out, msg, VELOCITY)
+        if msg.covariance is not None:
+            out["covariance"] = [list(r) for r in msg.covariance]
+        out["transducers"] = [_transducer_obj(t) for t in msg.transducers]
+        type_name: str | None = "velocity_water" if msg.water else "velocity"
+        if msg.format in UNTYPED_FORMATS:
+            type_name = None
+    elif isinstance(msg, PositionLocal):
+        _put(out, msg, POSITION)
+        type_name = None if msg.format in UNTYPED_FORMATS else "position_local"
+    elif isinstance(msg, Response):
+        _put(out, msg, RESPONSE)
+        out.setdefault("result", None)  # DOCS-JSON: result is JSON null when empty
+        type_name = "response"
+    elif isinstance(msg, Command):
+        _put(out, msg, COMMAND)
+        type_name = None
+    elif isinstance(msg, UnknownReport):
+        return dict(msg.data)
+    else:
+        raise ValueError(f"{type(msg).__name__} has no JSON form (serial only)")
+    out.update((k, v) for k, v in msg.extra.items() if k not in out)
+    if type_name is not None:
+        out["type"] = type_name
+    return out

@@ -1,0 +1,122 @@
+"""Byte links: a serial port (pyserial-asyncio-fast) or a TCP connection.
+
+A link is opened by an ``Opener`` coroutine and then delivers every chunk it
+reads to ``on_data(t_rx, data)`` with ``t_rx`` taken from the injected clock at
+the moment the event loop hands the bytes over (the earliest point Python can
+see them). ``closed`` resolves when the connection is lost.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import errno
+import os
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
+
+from navd.clock import Clock
+
+OnData = Callable[[float, bytes], None]
+
+
+class _LinkProtocol(asyncio.Protocol):
+    """Forwards chunks with their arrival time; resolves ``closed`` on loss."""
+
+    def __init__(self, clock: Clock, on_data: OnData) -> None:
+        self._clock = clock
+        self._on_data = on_data
+        self.closed: asyncio.Future[Exception | None] = asyncio.get_running_loop().create_future()
+        self.transport: asyncio.BaseTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self.transport = transport
+
+    def data_received(self, data: bytes) -> None:
+        self._on_data(self._clock.now(), data)
+
+    def eof_received(self) -> bool | None:
+        return False  # close the transport
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if not self.closed.done():
+            self.closed.set_result(exc)
+
+
+@dataclass
+class Link:
+    """An open connection to a device."""
+
+    transport: asyncio.BaseTransport
+    protocol: _LinkProtocol
+    description: str
+
+    def write(self, data: bytes) -> None:
+        """Queue ``data`` for the device (never blocks; drops silently if closed)."""
+        if data and not self.transport.is_closing():
+            self.transport.write(data)  # type: ignore[attr-defined]
+
+    async def wait_closed(self) -> Exception | None:
+        """Until the device goes away; returns the cause, if any."""
+        return await self.protocol.closed
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        with contextlib.suppress(Exception):
+            self.transport.close()
+
+
+Opener = Callable[[Clock, OnData], Awaitable[Link]]
+
+
+def serial_opener(port: str, baudrate: int) -> Opener:
+    """An opener for a serial port (a real tty or a pty), raw 8N1."""
+
+    async def open_serial(clock: Clock, on_data: OnData) -> Link:
+        import serial
+        import serial_asyncio_fast
+
+        loop = asyncio.get_running_loop()
+        if not os.path.exists(port) and "://" not in port:
+            raise FileNotFoundError(errno.ENOENT, "no such serial device", port)
+        try:
+            transport, protocol = await serial_asyncio_fast.create_serial_connection(
+                loop, lambda: _LinkProtocol(clock, on_data), port, baudrate=baudrate,
+                bytesize=8, parity="N", stopbits=1, exclusive=True)
+        except serial.SerialException as exc:
+            raise OSError(errno.EIO, str(exc), port) from exc
+        return Link(transport, protocol, f"serial {port}@{baudrate}")
+
+    return open_serial
+
+
+def tcp_opener(host: str, port: int) -> Opener:
+    """An opener for a TCP client connection."""
+
+    async def open_tcp(clock: Clock, on_data: OnData) -> Link:
+        loop = asyncio.get_running_loop()
+        transport, protocol = await loop.create_connection(
+            lambda: _LinkProtocol(clock, on_data), host, port)
+        return Link(transport, protocol, f"tcp {host}:{port}")
+
+    return open_tcp
+
+
+@dataclass
+class Backoff:
+    """Capped exponential back-off for reconnects (reset after a good connection)."""
+
+    initial_s: float = 0.1
+    maximum_s: float = 1.0
+    factor: float = 2.0
+    _next: float = 0.0
+
+    def next_delay(self) -> float:
+        """The delay before the next attempt."""
+        delay = self._next or self.initial_s
+        self._next = min(self.maximum_s, delay * self.factor)
+        return delay
+
+    def reset(self) -> None:
+        """Forget earlier failures."""
+        self._next = 0.0
