@@ -1,0 +1,157 @@
+"""The JSON feed: one UTF-8 JSON object per datagram per epoch, for status pages,
+ground stations and loggers (``nc -ul 27001`` shows it).
+
+Document (``"type": "navd.solution"``, ``"version": 1``)::
+
+    seq, t, utc
+    position    lat_deg lon_deg north_m east_m down_m
+    velocity    vn_m_s ve_m_s u_m_s v_m_s w_m_s (u/v/w: body frame)
+    attitude    roll_deg pitch_deg yaw_deg yaw_std_deg
+    covariance  var_n_m2 var_e_m2 cov_ne_m2 var_d_m2 var_u_m2_s2 var_v_m2_s2 var_w_m2_s2
+    ellipse     smaj_m smin_m orient_deg (1-sigma, from the position covariance)
+    flags       names of the flags set, flags_value their integer
+    sensors     {name: {"state": received|valid|waiting|rejected|..., ...details}}
+    counters    the solution's counters plus this sink's own
+
+Per-sensor states follow the aiding-sensor model of commercial INS (iXblue PHINS
+"algorithm status": RECEIVED / VALID / WAITING / REJECTED). Numbers that are not
+finite are written as ``null``: the output is strict JSON.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from navd.sinks.base import PredictFn, RateGate, UtcFn, finite, flag_names, get, utc_now
+from navd.sinks.nmea import error_ellipse
+from navd.sinks.udp import UdpSender, UdpStats
+
+__all__ = ["JsonUdpSink", "feed_document", "jsonable", "sensor_entry"]
+
+_GROUPS: dict[str, tuple[tuple[str, tuple[str, ...]], ...]] = {
+    "position": (("lat_deg", ("lat_deg",)), ("lon_deg", ("lon_deg",)),
+                 ("north_m", ("north_m",)), ("east_m", ("east_m",)), ("down_m", ("down_m",))),
+    "velocity": (("vn_m_s", ("vn_m_s",)), ("ve_m_s", ("ve_m_s",)),
+                 ("u_m_s", ("u_m_s", "u_body_m_s", "u")), ("v_m_s", ("v_m_s", "v_body_m_s", "v")),
+                 ("w_m_s", ("w_m_s", "w_body_m_s", "w"))),
+    "attitude": (("roll_deg", ("roll_deg",)), ("pitch_deg", ("pitch_deg",)),
+                 ("yaw_deg", ("yaw_deg",)), ("yaw_std_deg", ("yaw_std_deg", "std_yaw_deg"))),
+    "covariance": (("var_n_m2", ("var_n_m2", "var_n")), ("var_e_m2", ("var_e_m2", "var_e")),
+                   ("cov_ne_m2", ("cov_ne_m2", "cov_ne")), ("var_d_m2", ("var_d_m2", "var_d")),
+                   ("var_u_m2_s2", ("var_u_m2_s2", "var_u")),
+                   ("var_v_m2_s2", ("var_v_m2_s2", "var_v")),
+                   ("var_w_m2_s2", ("var_w_m2_s2", "var_w"))),
+}
+
+
+def jsonable(value: Any, depth: int = 0) -> Any:
+    """``value`` as plain JSON data: enums by name, dataclasses and mappings as objects,
+    non-finite floats as ``None``, anything else unknown as its ``str``."""
+    if depth > 6:
+        return str(value)
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, enum.Flag):
+        return flag_names(value)
+    if isinstance(value, enum.Enum):
+        return value.name.lower()
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: jsonable(getattr(value, f.name), depth + 1)
+                for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v, depth + 1) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [jsonable(v, depth + 1) for v in value]
+    if hasattr(value, "item") and callable(value.item):  # numpy scalars
+        return jsonable(value.item(), depth + 1)
+    return str(value)
+
+
+def sensor_entry(status: Any) -> dict[str, Any]:
+    """One sensor's entry: ``{"state": ..., ...}`` from whatever the estimator reports.
+
+    A bare enum or string is the state; an object's ``state`` attribute (or key) is the
+    state and its other fields are kept as details.
+    """
+    if isinstance(status, str):
+        return {"state": status.lower()}
+    doc = jsonable({"state": status} if isinstance(status, enum.Enum) else status)
+    if not isinstance(doc, dict):
+        return {"state": str(doc)}
+    state = doc.pop("state", None)
+    if isinstance(state, list):  # a flag set (PHINS-style bits): first set bit, all bits kept
+        doc["bits"] = [str(b).lower() for b in state]
+        state = doc["bits"][0] if state else "none"
+    return {"state": str(state).lower() if state is not None else "unknown", **doc}
+
+
+def feed_document(solution: Any, seq: int, utc_iso: str | None = None,
+                  counters: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The JSON feed document for one epoch (see the module docstring)."""
+    doc: dict[str, Any] = {"type": "navd.solution", "version": 1, "seq": seq,
+                           "t": finite(get(solution, "t")), "utc": utc_iso}
+    for group, items in _GROUPS.items():
+        doc[group] = {out: finite(get(solution, *names)) for out, names in items}
+    cov = doc["covariance"]
+    if cov["var_n_m2"] is not None and cov["var_e_m2"] is not None:
+        smaj, smin, orient = error_ellipse(max(cov["var_n_m2"], 0.0), max(cov["var_e_m2"], 0.0),
+                                           cov["cov_ne_m2"] or 0.0)
+        doc["ellipse"] = {"smaj_m": smaj, "smin_m": smin, "orient_deg": orient}
+    else:
+        doc["ellipse"] = None
+    flags = get(solution, "flags")
+    doc["flags"] = flag_names(flags)
+    doc["flags_value"] = int(flags) if isinstance(flags, int) else None
+    sensors = get(solution, "sensors", "sensor_status", "status", default={})
+    doc["sensors"] = ({str(k): sensor_entry(v) for k, v in sensors.items()}
+                      if isinstance(sensors, Mapping) else {})
+    base = jsonable(get(solution, "counters", default={}))
+    doc["counters"] = {**(base if isinstance(base, dict) else {}), **jsonable(dict(counters or {}))}
+    return doc
+
+
+class JsonUdpSink:
+    """The ``json_udp`` output: ``feed_document`` as one datagram at ``rate_hz``."""
+
+    def __init__(self, config: Any, predict: PredictFn | None = None, utc: UtcFn = utc_now,
+                 sender: UdpSender | None = None) -> None:
+        self.gate = RateGate(config.rate_hz)
+        self.sender = sender or UdpSender([(config.host, config.port)])
+        self._predict = predict
+        self._utc = utc
+        self.seq = 0
+
+    @property
+    def stats(self) -> UdpStats:
+        """The sender's counters."""
+        return self.sender.stats
+
+    def encode(self, solution: Any) -> bytes:
+        """The datagram for ``solution`` (also used by tests and a future HTTP page)."""
+        stats = self.sender.stats
+        doc = feed_document(solution, self.seq, self._utc().isoformat(timespec="milliseconds"),
+                            {"json_datagrams_sent": stats.datagrams_sent,
+                             "json_send_errors": stats.send_errors})
+        return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+
+    def emit(self, solution: Any, now: float) -> None:
+        """Send one datagram if due at ``now`` (the solution as it is; JSON is not a now-cast
+        unless ``predict`` is given)."""
+        if not self.gate.due(now):
+            return
+        sol = self._predict(now) if self._predict is not None else solution
+        self.sender.send([self.encode(sol)])
+        self.seq += 1
+
+    def close(self) -> None:
+        """Close the socket."""
+        self.sender.close()
