@@ -2,6 +2,6 @@
 
 from drivers._core.buffer import ReceiveBuffer
 from drivers._core.events import DecodeStats, FrameError
-from drivers._core.jsonable import to_jsonable
+from drivers._core.jsonable import json_as_int, to_jsonable
 
-__all__ = ["DecodeStats", "FrameError", "ReceiveBuffer", "to_jsonable"]
+__all__ = ["DecodeStats", "FrameError", "ReceiveBuffer", "json_as_int", "to_jsonable"]

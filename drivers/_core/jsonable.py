@@ -13,11 +13,21 @@ import enum
 import math
 from typing import Any
 
+#: Enum classes whose members are identifiers, printed as their integer value
+#: (e.g. SeaTrac beacon ids), not by name.
+_AS_INT: set[type] = set()
+
+
+def json_as_int(cls: type[enum.IntEnum]) -> type[enum.IntEnum]:
+    """Class decorator: print this IntEnum's members as integers."""
+    _AS_INT.add(cls)
+    return cls
+
 
 def to_jsonable(obj: Any) -> Any:
     """Recursively convert ``obj`` to JSON-ready builtins."""
     if isinstance(obj, enum.Enum):
-        return obj.name
+        return int(obj) if type(obj) in _AS_INT else obj.name
     if isinstance(obj, bool) or obj is None or isinstance(obj, (int, str)):
         return obj
     if isinstance(obj, float):
