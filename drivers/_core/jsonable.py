@@ -11,17 +11,36 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import struct
 from typing import Any
 
 #: Enum classes whose members are identifiers, printed as their integer value
 #: (e.g. SeaTrac beacon ids), not by name.
 _AS_INT: set[type] = set()
+_F32 = struct.Struct(">f")
 
 
 def json_as_int(cls: type[enum.IntEnum]) -> type[enum.IntEnum]:
     """Class decorator: print this IntEnum's members as integers."""
     _AS_INT.add(cls)
     return cls
+
+
+def shortest_f32(x: float) -> float:
+    """The shortest decimal that is the same IEEE float32 as ``x``.
+
+    A Float32 field widened to a Python float prints as e.g. 0.009999999776482582;
+    the device sent 0.01 to float32 precision, and that is what the maker's tools
+    show. Non-finite values pass through.
+    """
+    if not math.isfinite(x):
+        return x
+    want = _F32.pack(x)
+    for digits in range(6, 10):
+        y = float(f"{x:.{digits}g}")
+        if _F32.pack(y) == want:
+            return y
+    return x
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable
 from operator import itemgetter
 from typing import Any
 
+from drivers._core.jsonable import shortest_f32
 from drivers.xsens.gnss import GnssPvtData, GnssSatInfo
 from drivers.xsens.packet_base import Packet, Precision, StatusBits, value_names
 from drivers.xsens.packets import (
@@ -262,8 +263,10 @@ def packet_json(p: Packet) -> dict[str, Any]:
         out["precision"] = p.precision.name  # type: ignore[union-attr]
         if (coord := p.coord) is not None:
             out["coord"] = coord.name
+    f32 = p.REAL and p.precision is Precision.Float32  # type: ignore[union-attr]
     for name in value_names(type(p)):
-        out[name] = getattr(p, name)
+        v = getattr(p, name)
+        out[name] = shortest_f32(v) if f32 and isinstance(v, float) else v
     if isinstance(p, StatusBits):
         out["status_hex"] = f"0x{p.status:08X}"
         out["flags"] = p.flags()
