@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 bench: $(STAMP)
-	$(BIN)/navd decode xsens tests/data/xsens/mti_g710_ahrs.cap
+	$(BIN)/navd bench
 
 test: $(STAMP)
 	$(BIN)/ruff check .

@@ -5,19 +5,19 @@ monotonic clock (or the replay/simulation clock standing in for it), and
 ``t_rx``, when the host received it. Frames are named in the field names:
 ``_body`` is the vehicle body frame (x forward, y starboard, z down, section 2.4
 of the paper), ``_ned`` the local navigation frame (North, East, Down) around the
-configured origin. Device-specific units and frames (Xsens ENU, deci-degrees,
+configured origin. They are named tuples: immutable, and cheap to build at
+hundreds of thousands per replay. Device-specific units and frames (Xsens ENU, deci-degrees,
 DVL mounting) are converted before a measurement is built (``navd.sources``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 Vec3 = tuple[float, float, float]
 
 
-@dataclass(frozen=True, slots=True)
-class ImuSample:
+class ImuSample(NamedTuple):
     """One IMU epoch, body frame FRD (already converted from the device's ENU/FLU).
 
     ``roll``/``pitch``/``yaw`` (rad, NED, yaw clockwise from north) are the
@@ -35,8 +35,7 @@ class ImuSample:
     yaw_rad: float | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class DvlVelocity:
+class DvlVelocity(NamedTuple):
     """DVL bottom-track velocity at the DVL, body frame FRD (m/s), before eq. (13).
 
     ``valid`` is the device's own validity flag; ``fom`` its figure of merit
@@ -51,8 +50,7 @@ class DvlVelocity:
     altitude_m: float | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class UsblFix:
+class UsblFix(NamedTuple):
     """A USBL position of the vehicle's USBL head, local NED (m), before eq. (15).
 
     ``t`` is the time of validity (when the acoustic signal was received), which
@@ -67,8 +65,7 @@ class UsblFix:
     range_m: float | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class DepthSample:
+class DepthSample(NamedTuple):
     """Depth of the vehicle from its pressure sensor (m, positive down)."""
 
     t: float

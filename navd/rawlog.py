@@ -28,7 +28,7 @@ import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Any, BinaryIO, Final
+from typing import Any, BinaryIO, Final, NamedTuple
 
 MAGIC: Final = b"\xabR"
 HEADER_PREFIX: Final = b"#navd-rawlog v1 "
@@ -63,9 +63,8 @@ class StreamInfo:
                 "transport": self.transport, **({"extra": self.extra} if self.extra else {})}
 
 
-@dataclass(frozen=True, slots=True)
-class Record:
-    """One decoded log record."""
+class Record(NamedTuple):
+    """One decoded log record (a named tuple: replays build millions of them)."""
 
     kind: RecordKind
     stream: int
@@ -82,6 +81,9 @@ class Record:
     def tx(self) -> bool:
         """True for bytes the host sent to the device."""
         return bool(self.flags & FLAG_TX)
+
+
+_KINDS: Final = {int(k): k for k in RecordKind}
 
 
 def header_line(meta: dict[str, Any] | None = None) -> bytes:
@@ -153,41 +155,50 @@ class RawLogReader:
 
     def _records(self) -> Iterator[Record]:
         buf = self._buf
-        while True:
-            start = buf.find(MAGIC)
-            if start < 0:
-                keep = 1 if buf[-1:] == MAGIC[:1] else 0
-                self.stats.bytes_skipped += len(buf) - keep
-                del buf[: len(buf) - keep]
-                return
-            if start:
-                self.stats.bytes_skipped += start
-                del buf[:start]
-            if len(buf) < _REC.size:
-                return
-            _, kind, stream, flags, t_ns, length = _REC.unpack_from(buf)
-            if length > MAX_PAYLOAD or kind not in (0, 1, 2):
-                self._skip_corrupt()
-                continue
-            end = _REC.size + length + _CRC.size
-            if len(buf) < end:
-                return
-            (crc,) = _CRC.unpack_from(buf, end - _CRC.size)
-            if zlib.crc32(memoryview(buf)[2 : end - _CRC.size]) & 0xFFFFFFFF != crc:
-                self._skip_corrupt()
-                continue
-            payload = bytes(buf[_REC.size : end - _CRC.size])
-            del buf[:end]
-            rec = Record(RecordKind(kind), stream, t_ns, payload, flags)
-            self.stats.records += 1
-            if rec.kind is RecordKind.STREAM:
-                self._declare(rec)
-            yield rec
-
-    def _skip_corrupt(self) -> None:
-        self.stats.corrupt_records += 1
-        self.stats.bytes_skipped += 1
-        del self._buf[:1]
+        mv = memoryview(buf)
+        pos = 0
+        size = len(buf)
+        hsize, csize = _REC.size, _CRC.size
+        unpack_head, unpack_crc, crc32 = _REC.unpack_from, _CRC.unpack_from, zlib.crc32
+        kinds, stats = _KINDS, self.stats
+        try:
+            while True:
+                if buf[pos : pos + 2] != MAGIC:
+                    start = buf.find(MAGIC, pos)
+                    if start < 0:
+                        keep = 1 if buf[-1:] == MAGIC[:1] else 0
+                        stats.bytes_skipped += size - keep - pos
+                        pos = size - keep
+                        return
+                    stats.bytes_skipped += start - pos
+                    pos = start
+                if size - pos < hsize:
+                    return
+                _, kind, stream, flags, t_ns, length = unpack_head(buf, pos)
+                kind_e = kinds.get(kind)
+                if length > MAX_PAYLOAD or kind_e is None:
+                    stats.corrupt_records += 1
+                    stats.bytes_skipped += 1
+                    pos += 1
+                    continue
+                body = pos + hsize
+                end = body + length + csize
+                if size < end:
+                    return
+                if crc32(mv[pos + 2 : end - csize]) & 0xFFFFFFFF != unpack_crc(buf, end - csize)[0]:
+                    stats.corrupt_records += 1
+                    stats.bytes_skipped += 1
+                    pos += 1
+                    continue
+                rec = Record(kind_e, stream, t_ns, bytes(mv[body : end - csize]), flags)
+                pos = end
+                stats.records += 1
+                if kind_e is RecordKind.STREAM:
+                    self._declare(rec)
+                yield rec
+        finally:
+            mv.release()
+            del buf[:pos]
 
     def _declare(self, rec: Record) -> None:
         try:

@@ -142,7 +142,8 @@ def iter_records(fh: BinaryIO, reader: RawLogReader,
 
 def run_loop(records: Iterator[Record], reader: RawLogReader, sources: Sources,
              make_navigator: NavigatorFactory, loop: FixedRateLoop,
-             emit: Callable[[Any], None], follow_grid: bool = True) -> ReplayStats:
+             emit: Callable[[Any], None], follow_grid: bool = True,
+             output_every: int = 1) -> ReplayStats:
     """The daemon's loop over recorded data: feed, queue, step at the fixed rate.
 
     Args:
@@ -155,11 +156,12 @@ def run_loop(records: Iterator[Record], reader: RawLogReader, sources: Sources,
         follow_grid: on a ``loop`` NOTE (``{"event": "loop", "t0_ns", "rate_hz"}``,
             written by the daemon when its loop starts), step on the daemon's
             grid and at its rate, from its first tick on.
+        output_every: emit the solution of every n-th tick (every tick is stepped).
 
     Returns:
         counters; ``stats.streams`` holds the per-stream decode statistics.
     """
-    run = _Run(reader, sources, make_navigator, loop, emit)
+    run = _Run(reader, sources, make_navigator, loop, emit, max(1, output_every))
     names = run.names
     feed = sources.feed
     stats = run.stats
@@ -209,11 +211,13 @@ class _Run:
     """State of one replay besides the hot loop's locals."""
 
     def __init__(self, reader: RawLogReader, sources: Sources, make_navigator: NavigatorFactory,
-                 loop: FixedRateLoop, emit: Callable[[Any], None]) -> None:
+                 loop: FixedRateLoop, emit: Callable[[Any], None], every: int = 1) -> None:
         self.reader, self.sources, self.make_navigator = reader, sources, make_navigator
         self.loop, self.emit = loop, emit
         self.names: dict[int, str] = {}
         self.nav: Any = None
+        self.every = every
+        self.ticks = every - 1  # the first tick is emitted
         self.stats = ReplayStats()
 
     def begin(self, t_ns: int) -> Callable[[Any], None]:
@@ -226,13 +230,20 @@ class _Run:
         return self.nav.add  # type: ignore[no-any-return]
 
     def step_until(self, t_ns: int, inclusive: bool) -> None:
-        """Step every tick due by ``t_ns`` and emit the solutions."""
-        step, emit = self.nav.step, self.emit
+        """Step every tick due by ``t_ns``; emit the solution of every ``every``-th."""
+        step, emit, every = self.nav.step, self.emit, self.every
         n = 0
+        k = self.ticks
         for t in self.loop.due(t_ns, inclusive):
-            if (sol := step(t)) is not None:
-                emit(sol)
-                n += 1
+            k += 1
+            if k >= every:
+                k = 0
+                if (sol := step(t)) is not None:
+                    emit(sol)
+                    n += 1
+            else:
+                step(t, False)
+        self.ticks = k
         self.stats.epochs += n
 
     def note(self, rec: Record) -> bool:
@@ -270,12 +281,14 @@ def _declare(rec: Record, reader: RawLogReader, sources: Sources, names: dict[in
 
 def replay_file(path: str, sources: Sources, make_navigator: NavigatorFactory,
                 emit: Callable[[Any], None], rate_hz: float = 50.0,
-                progress: bool | None = None, follow_grid: bool = True) -> ReplayStats:
+                progress: bool | None = None, follow_grid: bool = True,
+                output_every: int = 1) -> ReplayStats:
     """Replay the raw log at ``path``; see ``run_loop``.
 
     Args:
         progress: show a tqdm bar on stderr; ``None`` = only if stderr is a TTY.
         follow_grid: follow a recorded ``loop`` NOTE (see ``run_loop``).
+        output_every: emit every n-th tick's solution (see ``run_loop``).
 
     Raises:
         OSError: the log cannot be read.
@@ -297,7 +310,7 @@ def replay_file(path: str, sources: Sources, make_navigator: NavigatorFactory,
         try:
             records = iter_records(fh, reader, bar.update if bar is not None else None)
             stats = run_loop(records, reader, sources, make_navigator,
-                             FixedRateLoop(rate_hz), emit, follow_grid)
+                             FixedRateLoop(rate_hz), emit, follow_grid, output_every)
         finally:
             if bar is not None:
                 bar.close()

@@ -44,6 +44,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", metavar="HZ", type=float, default=None,
                    help="fusion loop rate; given, it overrides the loop the log recorded "
                         "(default: config, then the log's, else 50)")
+    p.add_argument("--output-rate", metavar="HZ", type=float, default=10.0,
+                   help="rows per second in the NAV file (default 10, the NMEA rate; 0 = "
+                        "every loop tick). The filter steps at the loop rate regardless")
     p.add_argument("--origin", metavar="LAT,LON[,H]", help="origin of the local NED frame")
     p.add_argument("--usbl-mode", choices=("relay", "reverse"), default=None,
                    help="how USBL fixes reach the vehicle (default: from config/scenario)")
@@ -279,6 +282,9 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"no such file: {args.log}")
     setup = make_setup(args)
     out_path = args.out or default_out(args.log)
+    if args.output_rate < 0:
+        raise UsageError(f"--output-rate: expected >= 0 Hz, got {args.output_rate}")
+    every = 1 if args.output_rate == 0 else max(1, round(setup.rate_hz / args.output_rate))
     sources = Sources(setup.usbl_mode, setup.station_ned)
     with contextlib.ExitStack() as stack:
         try:
@@ -289,7 +295,8 @@ def run(args: argparse.Namespace) -> int:
         out = _Output(fh, setup, args.log)
         try:
             stats = replay_file(args.log, sources, _navigator_factory(setup, sources, out),
-                                out.emit, setup.rate_hz, follow_grid=args.rate is None)
+                                out.emit, setup.rate_hz, follow_grid=args.rate is None,
+                                output_every=every)
         except OSError as exc:
             raise NavdError(f"replay of {args.log} failed: {exc.strerror or exc}") from exc
         out.flush()

@@ -71,6 +71,7 @@ class Navigator:
         self._dr: list[float] | None = None
         self._depth = 0.0
         self._fix: tuple[float, float, float] | None = None
+        self._fix_out = True  # the last step's solution carried ``_fix``
         self._paper_usbl: list[tuple[float, tuple[float, float], np.ndarray]] = []
         self._paper_dvl: list[tuple[float, tuple[float, float, float], np.ndarray]] = []
         # Sensor bookkeeping, index order of SENSORS: last fused validity time,
@@ -102,8 +103,14 @@ class Navigator:
             self._last_rx = m.t_rx
         self._queue.append(m)
 
-    def step(self, t: float) -> NavSolution:
-        """Process every queued measurement with ``t_rx <= t``, propagate to ``t``."""
+    def step(self, t: float, solution: bool = True) -> NavSolution | None:
+        """Process every queued measurement with ``t_rx <= t``, propagate to ``t``.
+
+        With ``solution=False`` the filter steps exactly the same but builds no
+        ``NavSolution`` (returns None): a replay that writes fewer rows than it
+        steps saves the cost. A USBL fix consumed on such a step is reported by
+        the next solution that is built.
+        """
         q = self._queue
         if not self._sorted:
             self._queue = q = deque(sorted(q, key=lambda m: m.t_rx))
@@ -111,7 +118,8 @@ class Navigator:
             self._last_rx = q[-1].t_rx if q else -math.inf
         if self._t0 == math.inf:
             self._t0 = t
-        self._fix = None
+        if self._fix_out:
+            self._fix = None
         last: ImuSample | None = None  # newest device-orientation sample not yet applied
         n_imu = 0
         while q and q[0].t_rx <= t:
@@ -148,6 +156,9 @@ class Navigator:
             self._paper_epoch()
         if t > self._t:
             self._t = t
+        self._fix_out = solution
+        if not solution:
+            return None
         return self._solution(t, self._open)
 
     def predict(self, t: float) -> NavSolution:

@@ -86,7 +86,7 @@ def test_reacquires_after_consistent_rejections() -> None:
     # The fixes jump 40 m for good (e.g. a re-surveyed station): not locked out forever.
     run = make_run(seed=9, duration_s=240.0)
     ms = [m if not (isinstance(m, UsblFix) and m.t > 120.0) else
-          dataclasses.replace(m, position_ned_m=(m.position_ned_m[0] + 40.0,
+          m._replace(position_ned_m=(m.position_ned_m[0] + 40.0,
                                                  *m.position_ned_m[1:]))
           for m in run.measurements]
     nav = Navigator(FusionConfig(), "enhanced", (0.0, 0.0, 0.0))

@@ -31,10 +31,12 @@ def run_dir(tmp_path_factory):
 def navs(run_dir):
     """Both modes replayed (the enhanced one twice, for determinism)."""
     paths = {}
-    for name, mode in (("paper", "paper"), ("enhanced", "enhanced"), ("again", "enhanced")):
+    for name, mode, extra in (("paper", "paper", []), ("enhanced", "enhanced", []),
+                              ("again", "enhanced", []),
+                              ("every", "enhanced", ["--output-rate", "0"])):
         paths[name] = run_dir / f"{name}.nav.csv"
         assert main(["replay", str(run_dir / "raw.navdlog"), "--mode", mode, "--out",
-                     str(paths[name]), "--quiet"]) == 0
+                     str(paths[name]), "--quiet", *extra]) == 0
     return paths
 
 
@@ -54,8 +56,24 @@ def test_nav_file_covers_the_run(navs):
     nav = read_nav(str(navs["paper"]))
     assert nav.meta["mode"] == "paper"
     assert nav.meta["rate_hz"] == "50"
-    assert len(nav) == pytest.approx(DURATION_S * 50, rel=0.01)
+    assert len(nav) == pytest.approx(DURATION_S * 10, rel=0.01)  # --output-rate 10
     assert (nav["usbl_t"] == nav["usbl_t"]).sum() > 0.5 * DURATION_S  # ~1 Hz fixes, 5 % missed
+
+
+def test_output_rate_thins_rows_without_changing_the_filter(navs):
+    # The filter steps at 50 Hz either way: the 10 Hz rows are every 5th full row.
+    every = navs["every"].read_text().splitlines()
+    thin = navs["enhanced"].read_text().splitlines()
+    body = [x for x in every if not x.startswith("#")]
+    rows = [x for x in thin if not x.startswith("#")]
+    header, body = body[0], body[1:]
+    assert rows[0] == header
+    assert len(body) == pytest.approx(DURATION_S * 50, rel=0.01)
+    full = {r.split(",")[0]: r for r in body}
+    thinned = [r for r in rows[1:] if not r.split(",")[-1]]  # rows without a USBL fix
+    assert len(thinned) > 0.8 * len(rows[1:])
+    for r in thinned:
+        assert full[r.split(",")[0]] == r
 
 
 def test_paper_mode_accuracy(navs, run_dir, capsys):
@@ -142,7 +160,7 @@ def test_config_file_sets_mode_rate_and_usbl(run_dir, tmp_path):
     assert table.meta["rate_hz"] == "25"
     assert table.meta["usbl_mode"] == "relay"
     assert not table.meta["origin"].startswith("10.0")  # scenario.yaml beside the log wins
-    assert len(table) == pytest.approx(DURATION_S * 25, rel=0.01)
+    assert len(table) == pytest.approx(DURATION_S * 25 / 2, rel=0.01)  # every 2nd tick
 
 
 def test_bad_config_is_usage_error(run_dir, tmp_path, capsys):

@@ -1,0 +1,170 @@
+"""The bench's figures: accuracy against truth, output rates, DVL-to-output latency, CPU, memory.
+
+Accuracy uses the evaluation metrics (``navd.evaluation.metrics``) on the JSON
+epochs, each placed in simulated time through the bench's time map (the JSON
+``t`` is host monotonic, the same clock the bench paced the devices on).
+
+Latency: for each DVL report, from the moment the bench wrote its last byte to
+the arrival of the first JSON datagram whose ``dvl_last_rx`` counter is at or
+after that moment (the first output that used it).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from navd.bench.clock import SimClock
+from navd.bench.outputs import JsonEpochs, NmeaSentences
+from navd.evaluation.metrics import TruthTrack, position_metrics, velocity_errors, yaw_errors
+from navd.sim.truth import Truth
+
+#: the issue's targets: CPU % of one core, RSS MB, p99 latency = loop period + 5 ms
+CPU_TARGET_PCT = 3.0
+RSS_TARGET_MB = 80.0
+LATENCY_MARGIN_MS = 5.0
+
+
+def _f(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def accuracy(truth: Truth, epochs: JsonEpochs, clock: SimClock,
+             window: tuple[float, float] | None = None) -> dict[str, Any]:
+    """Mean/max/final position error, mean velocity and yaw error of the JSON epochs.
+
+    Args:
+        truth: the simulator's truth (simulated time).
+        epochs: the JSON epochs the bench received.
+        clock: the time map (host monotonic -> simulated time).
+        window: simulated-time span to evaluate (default: the truth's span).
+    """
+    if not len(epochs) or clock.w0 is None:
+        return {"n_epochs": 0}
+    t = (np.asarray(epochs.t, dtype=float) - clock.w0) * clock.k
+    v = np.asarray(epochs.values, dtype=float).reshape(-1, 5)
+    track = TruthTrack(truth.t, truth.north_m, truth.east_m, truth.vn_m_s, truth.ve_m_s,
+                       truth.yaw_deg)
+    lo, hi = window or track.span
+    keep = (t >= lo) & (t <= hi)
+    t, v = t[keep], v[keep]
+    pos = position_metrics(track, t, v[:, 0], v[:, 1])
+    _, verr = velocity_errors(track, t, v[:, 2], v[:, 3])
+    _, yerr = yaw_errors(track, t, v[:, 4])
+    return {"n_epochs": pos.n_samples,
+            "mean_position_error_m": _f(pos.mean_position_error_m),
+            "max_position_error_m": _f(pos.max_position_error_m),
+            "final_position_error_m": _f(pos.final_position_error_m),
+            "distance_m": _f(pos.distance_m),
+            "mean_velocity_error_mps": _f(float(np.mean(verr))) if verr.size else None,
+            "mean_yaw_error_deg": _f(float(np.mean(np.abs(yerr)))) if yerr.size else None}
+
+
+def latencies_ms(writes: list[float], epochs: JsonEpochs,
+                 window: tuple[float, float]) -> np.ndarray:
+    """DVL write -> first JSON output using it, ms, for writes inside ``window`` (host time)."""
+    w = np.asarray([x for x in writes if window[0] <= x <= window[1]], dtype=float)
+    if not w.size or not len(epochs):
+        return np.empty(0)
+    rx = np.asarray(epochs.dvl_last_rx, dtype=float)
+    recv = np.asarray(epochs.t_recv, dtype=float)
+    rx = np.fmax.accumulate(np.where(np.isfinite(rx), rx, -np.inf))
+    j = np.searchsorted(rx, w, side="left")  # first epoch with dvl_last_rx >= write time
+    ok = j < len(rx)
+    return (recv[j[ok]] - w[ok]) * 1e3
+
+
+def percentiles(x: np.ndarray) -> dict[str, Any]:
+    """p50/p95/p99/max and the count (``None`` when empty)."""
+    if not x.size:
+        return {"n": 0, "p50": None, "p95": None, "p99": None, "max": None}
+    p50, p95, p99 = np.percentile(x, [50, 95, 99])
+    return {"n": int(x.size), "p50": float(p50), "p95": float(p95), "p99": float(p99),
+            "max": float(np.max(x))}
+
+
+def rates(nmea: NmeaSentences, epochs: JsonEpochs, window: tuple[float, float]
+          ) -> dict[str, Any]:
+    """NMEA sentences/s by type and JSON epochs/s inside ``window`` (host time)."""
+    lo, hi = window
+    span = hi - lo
+    if span <= 0:
+        return {"nmea_hz": {}, "json_hz": None}
+    by: dict[str, int] = {}
+    for t, kind in zip(nmea.t_recv, nmea.kinds, strict=True):
+        if lo <= t < hi:
+            by[kind] = by.get(kind, 0) + 1
+    n_json = int(np.count_nonzero((np.asarray(epochs.t_recv) >= lo)
+                                  & (np.asarray(epochs.t_recv) < hi)))
+    return {"nmea_hz": {k: by[k] / span for k in sorted(by)}, "json_hz": n_json / span}
+
+
+def targets(report: dict[str, Any], loop_hz: float) -> dict[str, Any]:
+    """Each target with its measured value and whether it was met."""
+    d, lat = report["daemon"], report["latency_ms"]
+    lat_limit = 1e3 / loop_hz + LATENCY_MARGIN_MS
+
+    def check(value: float | None, limit: float) -> dict[str, Any]:
+        return {"value": value, "limit": limit,
+                "ok": None if value is None else bool(value <= limit)}
+
+    return {"cpu_percent": check(d.get("cpu_percent"), CPU_TARGET_PCT),
+            "vmrss_mb": check(d.get("vmrss_mb"), RSS_TARGET_MB),
+            "latency_p99_ms": check(lat.get("p99"), lat_limit)}
+
+
+def _fmt(x: Any, spec: str = ".2f") -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return format(x, spec)
+    return str(x)
+
+
+def table(r: dict[str, Any]) -> str:
+    """The report as readable text."""
+    a, lat, d, rt = r["accuracy"], r["latency_ms"], r["daemon"], r["rates"]
+    lines = [f"navd bench: scenario {r['scenario']} (usbl {r['usbl_mode']}), seed {r['seed']}, "
+             f"mode {r['mode']}, {r['duration_s']:.0f} s at time scale {r['time_scale']:g} "
+             f"({r['sim_duration_s']:.0f} s simulated)", ""]
+    lines += ["accuracy (JSON epochs vs truth)",
+              f"  epochs               {a.get('n_epochs', 0)}",
+              f"  mean position error  {_fmt(a.get('mean_position_error_m'))} m",
+              f"  max position error   {_fmt(a.get('max_position_error_m'))} m",
+              f"  final position error {_fmt(a.get('final_position_error_m'))} m"
+              f"  (distance {_fmt(a.get('distance_m'), '.0f')} m)",
+              f"  mean velocity error  {_fmt(a.get('mean_velocity_error_mps'), '.3f')} m/s",
+              f"  mean yaw error       {_fmt(a.get('mean_yaw_error_deg'))} deg"]
+    if r["time_scale"] != 1:
+        lines.append("  (time scale != 1: the daemon's physics no longer matches its clock; "
+                     "accuracy is indicative only)")
+    nmea = ", ".join(f"{k} {v:.1f}" for k, v in rt["nmea_hz"].items()) or "-"
+    lines += ["", "output rates (per second)", f"  NMEA  {nmea}",
+              f"  JSON  {_fmt(rt['json_hz'], '.1f')} epochs",
+              f"  NMEA parse failures {r['nmea_parse_failures']} "
+              f"of {r['nmea_sentences']} sentences"]
+    lines += ["", f"latency DVL report -> JSON output (ms, n={lat['n']})",
+              f"  p50 {_fmt(lat['p50'])}  p95 {_fmt(lat['p95'])}  p99 {_fmt(lat['p99'])}  "
+              f"max {_fmt(lat['max'])}"]
+    lines += ["", "daemon",
+              f"  CPU      {_fmt(d.get('cpu_percent'))} % of one core "
+              f"(user {_fmt(d.get('cpu_user_percent'))} %, over "
+              f"{_fmt(d.get('cpu_window_s'), '.1f')} s after start-up)",
+              f"  VmRSS    {_fmt(d.get('vmrss_mb'), '.1f')} MB   "
+              f"VmHWM {_fmt(d.get('vmhwm_mb'), '.1f')} MB",
+              f"  exit     {d.get('exit_code')} after SIGTERM "
+              f"({_fmt(d.get('stop_s'), '.2f')} s)"]
+    lines += ["", "devices (bytes written; read = the daemon's <dev>_bytes_rx counter; dropped = "
+              "written while no reader, e.g. the power-on WakeUp)"]
+    for name, dev in r["devices"].items():
+        rx = r.get("daemon_bytes_rx", {}).get(name)
+        dropped = dev["dropped_unconnected"] + dev["dropped_overflow"]
+        lines.append(f"  {name:5s} wrote {dev['bytes_written']:>9d}   daemon read "
+                     f"{_fmt(rx):>9s}   dropped {dropped}   connects {dev['connects']}")
+    lines += ["", "targets"]
+    for name, t in r["targets"].items():
+        verdict = {True: "OK", False: "MISSED", None: "n/a"}[t["ok"]]
+        lines.append(f"  {name:15s} {_fmt(t['value']):>8s} <= {t['limit']:g}   {verdict}")
+    return "\n".join(lines)

@@ -1,0 +1,156 @@
+"""The daemon end to end: configured devices, output rates, accuracy, raw log, SIGTERM, gpsd."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from navd import rawlog
+from navd.bench import BenchRun
+from navd.geodesy import LocalFrame
+from tests.system.conftest import HAVE_GPSD, RUN_S
+
+pytestmark = pytest.mark.timeout(120)
+
+STREAMS = {"imu": 0, "dvl": 1, "usbl": 2}
+
+
+def _records(run: BenchRun) -> tuple[list[rawlog.Record], list[rawlog.RawLogReader]]:
+    files = sorted(run.recorder_dir.iterdir())
+    assert files, "the recorder wrote no file"
+    recs: list[rawlog.Record] = []
+    readers = []
+    for f in files:
+        r, reader = rawlog.read_file(str(f))
+        recs += r
+        readers.append(reader)
+    return recs, readers
+
+
+def test_daemon_configures_each_device(relay_run: tuple[BenchRun, Any]) -> None:
+    run, _ = relay_run
+    imu, dvl, usbl = (run.devices[n] for n in ("imu", "dvl", "usbl"))
+    for msg in ("GoToConfig", "SetOutputConfiguration", "GoToMeasurement"):
+        assert imu.seen[msg] >= 1, imu.seen
+    assert imu.samples_sent > 0.9 * RUN_S * 100
+    assert dvl.seen["get_config"] >= 1, dvl.seen
+    assert dvl.seen["set_config"] >= 1, dvl.seen
+    assert dvl.sim.config["speed_of_sound"] == run.sim.scenario.environment.sound_speed_m_s
+    assert usbl.seen["SysInfoCmd"] >= 1, usbl.seen
+    assert usbl.seen["StatusCfgSetCmd"] >= 1, usbl.seen
+    assert usbl.fixes_sent >= 0.7 * RUN_S * run.sim.scenario.usbl.rate_hz
+    for dev in (imu, dvl, usbl):
+        assert dev.port.stats.connects == 1  # no reconnects in a clean run
+
+
+def test_json_epochs_at_the_configured_rate(relay_run: tuple[BenchRun, Any]) -> None:
+    r = relay_run[0].report
+    assert r["rates"]["json_hz"] == pytest.approx(r["json_rate_hz"], rel=0.2)
+
+
+def test_nmea_parses_at_10_hz(relay_run: tuple[BenchRun, Any]) -> None:
+    r = relay_run[0].report
+    assert r["nmea_parse_failures"] == 0, relay_run[0].listener.nmea.failure_examples
+    rates = r["rates"]["nmea_hz"]
+    assert set(rates) == {"GGA", "RMC", "VTG", "HDT", "GST", "ZDA"}
+    for kind, hz in rates.items():
+        assert hz == pytest.approx(10.0, rel=0.2), kind
+
+
+def test_gga_positions_near_truth(relay_run: tuple[BenchRun, Any]) -> None:
+    run = relay_run[0]
+    o = run.sim.scenario.origin
+    frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_m)
+    truth, clock = run.sim.truth, run.clock
+    gga = [g for g in run.listener.nmea.gga if 0 <= clock.sim_time(g[0]) <= truth.t[-1]]
+    assert len(gga) > 5 * RUN_S
+    errors = []
+    for t, lat, lon in gga:
+        n, e, _ = frame.from_geodetic(lat, lon, o.alt_m)
+        s = clock.sim_time(t)
+        errors.append(math.hypot(n - np.interp(s, truth.t, truth.north_m),
+                                 e - np.interp(s, truth.t, truth.east_m)))
+    assert max(errors) < 10.0  # GGA has 1e-4 arc-minute resolution (~0.2 m); filter error
+
+
+def test_position_error_is_bounded(relay_run: tuple[BenchRun, Any]) -> None:
+    a = relay_run[0].report["accuracy"]
+    assert a["n_epochs"] > 0.8 * RUN_S * 50
+    assert a["mean_position_error_m"] < 3.0
+    assert a["max_position_error_m"] < 10.0
+    assert a["mean_velocity_error_mps"] < 0.2
+    assert a["mean_yaw_error_deg"] < 5.0
+
+
+def test_dvl_latency_measured(relay_run: tuple[BenchRun, Any]) -> None:
+    r = relay_run[0].report
+    lat = r["latency_ms"]
+    assert lat["n"] > 0.8 * RUN_S * 8
+    assert lat["p50"] <= 1e3 / r["loop_hz"] + 5.0  # half the epochs wait < one period
+
+
+def test_sigterm_exits_zero_promptly(relay_run: tuple[BenchRun, Any]) -> None:
+    d = relay_run[0].report["daemon"]
+    assert d["exit_code"] == 0
+    assert d["stop_s"] is not None
+    assert d["stop_s"] < 5.0
+
+
+def test_raw_log_holds_every_byte(relay_run: tuple[BenchRun, Any]) -> None:
+    run = relay_run[0]
+    recs, readers = _records(run)
+    for reader in readers:
+        assert reader.stats.corrupt_records == 0
+        assert reader.stats.bytes_skipped == 0
+    for name, sid in STREAMS.items():
+        port = run.devices[name].port
+        rx = sum(len(r.payload) for r in recs
+                 if r.kind == rawlog.RecordKind.DATA and r.stream == sid and not r.tx)
+        tx = sum(len(r.payload) for r in recs
+                 if r.kind == rawlog.RecordKind.DATA and r.stream == sid and r.tx)
+        assert rx == port.stats.bytes_written, name  # nothing the device wrote was lost
+        assert tx == port.stats.bytes_rx, name  # every command the daemon sent arrived
+
+
+def test_recorded_log_replays(relay_run: tuple[BenchRun, Any], tmp_path: Path) -> None:
+    run = relay_run[0]
+    log = sorted(run.recorder_dir.iterdir())[0]
+    out = tmp_path / "replay.nav.csv"
+    proc = subprocess.run([sys.executable, "-m", "navd", "replay", str(log), "--out", str(out),
+                           "--config", str(run.config_path), "--quiet"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in out.read_text().splitlines() if ln and not ln.startswith("#")]
+    header, rows = lines[0].split(","), [ln.split(",") for ln in lines[1:]]
+    assert len(rows) > 0.8 * RUN_S * 10  # at least the NAV file's default 10 rows/s
+    col = header.index("north_m")
+    north = np.array([float(r[col]) if r[col] else math.nan for r in rows])
+    assert np.isfinite(north).mean() > 0.8  # the replayed filter navigates
+
+
+@pytest.mark.skipif(not HAVE_GPSD, reason="gpsd/gpspipe not installed")
+def test_gpsd_reads_the_nmea_feed(relay_run: tuple[BenchRun, Any]) -> None:
+    run, seen = relay_run
+    assert "tpv" in seen, seen.get("error")
+    tpv = seen["tpv"]
+    o = run.sim.scenario.origin
+    n, e, _ = LocalFrame(o.lat_deg, o.lon_deg, o.alt_m).from_geodetic(tpv["lat"], tpv["lon"],
+                                                                       o.alt_m)
+    assert math.hypot(n, e) < 1000.0  # on the lake, near the origin
+    assert run.listener.forwarded > 0
+
+
+def test_reverse_mode_pings_and_fixes(reverse_run: BenchRun) -> None:
+    usbl = reverse_run.devices["usbl"]
+    assert usbl.seen["PingSendCmd"] >= 0.6 * RUN_S * reverse_run.sim.scenario.usbl.rate_hz
+    assert usbl.fixes_sent >= 1
+    r = reverse_run.report
+    assert r["daemon"]["exit_code"] == 0
+    assert r["nmea_parse_failures"] == 0
+    assert r["accuracy"]["max_position_error_m"] < 10.0
