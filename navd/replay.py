@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any, BinaryIO
 
 from navd.rawlog import FLAG_TX, RawLogReader, Record, RecordKind
+from navd.replay_pipeline import Pipeline, Predecoded
 from navd.sources import Sources
 
 CHUNK = 1 << 20
@@ -167,6 +168,7 @@ def run_loop(records: Iterator[Record], reader: RawLogReader, sources: Sources,
     stats = run.stats
     next_ns = last_ns = n_rec = n_data = n_meas = 0
     data_kind = RecordKind.DATA
+    predecoded = Predecoded
     add: Any = None
     for rec in records:
         n_rec += 1
@@ -192,7 +194,7 @@ def run_loop(records: Iterator[Record], reader: RawLogReader, sources: Sources,
             next_ns = loop.next_ns or 0
         n_data += 1
         last_ns = t_ns
-        ms = feed(name, t_ns / 1e9, rec.payload)
+        ms = rec.payload if type(rec) is predecoded else feed(name, t_ns / 1e9, rec.payload)
         if ms:
             n_meas += len(ms)
             for m in ms:
@@ -282,10 +284,13 @@ def _declare(rec: Record, reader: RawLogReader, sources: Sources, names: dict[in
 def replay_file(path: str, sources: Sources, make_navigator: NavigatorFactory,
                 emit: Callable[[Any], None], rate_hz: float = 50.0,
                 progress: bool | None = None, follow_grid: bool = True,
-                output_every: int = 1) -> ReplayStats:
+                output_every: int = 1, jobs: int | None = None) -> ReplayStats:
     """Replay the raw log at ``path``; see ``run_loop``.
 
     Args:
+        jobs: 2 decodes the IMU stream in a second process (``navd.replay_pipeline``;
+            identical output), 1 runs in this process; ``None`` = 2 for logs over
+            16 MiB on a machine with two or more cores.
         progress: show a tqdm bar on stderr; ``None`` = only if stderr is a TTY.
         follow_grid: follow a recorded ``loop`` NOTE (see ``run_loop``).
         output_every: emit every n-th tick's solution (see ``run_loop``).
@@ -296,6 +301,9 @@ def replay_file(path: str, sources: Sources, make_navigator: NavigatorFactory,
     t0 = time.perf_counter()
     reader = RawLogReader()
     size = os.path.getsize(path)
+    if jobs is None:
+        jobs = 2 if size > 16 * CHUNK and (os.cpu_count() or 1) >= 2 else 1
+    pipe = Pipeline(path, reader) if jobs >= 2 else None  # started before any thread
     show = sys.stderr.isatty() if progress is None else progress
     bar = None
     with open(path, "rb") as fh:
@@ -307,12 +315,19 @@ def replay_file(path: str, sources: Sources, make_navigator: NavigatorFactory,
             if tqdm is not None:
                 bar = tqdm(total=size, unit="B", unit_scale=True, desc="replay", leave=False,
                            file=sys.stderr)
+        update = bar.update if bar is not None else None
         try:
-            records = iter_records(fh, reader, bar.update if bar is not None else None)
+            records = (pipe.records(update) if pipe is not None
+                       else iter_records(fh, reader, update))
             stats = run_loop(records, reader, sources, make_navigator,
                              FixedRateLoop(rate_hz), emit, follow_grid, output_every)
         finally:
             if bar is not None:
                 bar.close()
+            if pipe is not None:
+                pipe.close()
+    if pipe is not None:
+        stats.streams.update(pipe.child_streams)  # the IMU's decode counters
+        stats.read = reader.stats
     stats.wall_s = time.perf_counter() - t0
     return stats

@@ -47,6 +47,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--output-rate", metavar="HZ", type=float, default=10.0,
                    help="rows per second in the NAV file (default 10, the NMEA rate; 0 = "
                         "every loop tick). The filter steps at the loop rate regardless")
+    p.add_argument("--jobs", type=int, choices=(1, 2), default=None,
+                   help="2: decode the IMU and DVL streams in a second process (same output); "
+                        "default: 2 for logs over 16 MiB on a multi-core machine")
     p.add_argument("--origin", metavar="LAT,LON[,H]", help="origin of the local NED frame")
     p.add_argument("--usbl-mode", choices=("relay", "reverse"), default=None,
                    help="how USBL fixes reach the vehicle (default: from config/scenario)")
@@ -296,7 +299,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             stats = replay_file(args.log, sources, _navigator_factory(setup, sources, out),
                                 out.emit, setup.rate_hz, follow_grid=args.rate is None,
-                                output_every=every)
+                                output_every=every, jobs=args.jobs)
         except OSError as exc:
             raise NavdError(f"replay of {args.log} failed: {exc.strerror or exc}") from exc
         out.flush()

@@ -78,12 +78,21 @@ def finite(value: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+_FLAG_NAMES: dict[tuple[type, int], tuple[str, ...]] = {}
+
+
 def flag_names(flags: Any) -> list[str]:
-    """Names of the single-bit members set in an ``IntFlag`` (or ``[]``)."""
+    """Names of the single-bit members set in an ``IntFlag`` (or ``[]``), cached per value."""
     if not isinstance(flags, enum.Flag):
         return []
-    return [m.name for m in type(flags) if m.name and m.value and
-            (m.value & (m.value - 1)) == 0 and (flags & m) == m]
+    key = (type(flags), int(flags))
+    names = _FLAG_NAMES.get(key)
+    if names is None:
+        names = tuple(m.name for m in type(flags) if m.name and m.value and
+                      (m.value & (m.value - 1)) == 0 and (flags & m) == m)
+        if len(_FLAG_NAMES) < 4096:
+            _FLAG_NAMES[key] = names
+    return list(names)
 
 
 def has_flag(flags: Any, name: str) -> bool:

@@ -27,6 +27,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from navd.fusion.solution import SensorStatus
 from navd.sinks.base import PredictFn, RateGate, UtcFn, finite, flag_names, get, utc_now
 from navd.sinks.nmea import error_ellipse
 from navd.sinks.udp import UdpSender, UdpStats
@@ -82,6 +83,8 @@ def sensor_entry(status: Any) -> dict[str, Any]:
     A bare enum or string is the state; an object's ``state`` attribute (or key) is the
     state and its other fields are kept as details.
     """
+    if type(status) is SensorStatus:  # the navigator's own: no introspection needed
+        return {"state": status.state, "accepted": status.accepted, "rejected": status.rejected}
     if isinstance(status, str):
         return {"state": status.lower()}
     doc = jsonable({"state": status} if isinstance(status, enum.Enum) else status)
@@ -94,13 +97,34 @@ def sensor_entry(status: Any) -> dict[str, Any]:
     return {"state": str(state).lower() if state is not None else "unknown", **doc}
 
 
+_PLAIN = (int, float, str, bool, type(None))
+
+
+def _value(solution: Any, names: tuple[str, ...]) -> float | None:
+    for name in names:
+        v = getattr(solution, name, None)
+        if v is not None:
+            if type(v) is float:  # the common case: skip finite()'s conversions
+                return v if v - v == 0.0 else None
+            return finite(v)
+    return None
+
+
+def _plain_counters(base: Any) -> dict[str, Any]:
+    if isinstance(base, Mapping) and all(type(v) in _PLAIN for v in base.values()):
+        return {str(k): (v if type(v) is not float or v - v == 0.0 else None)
+                for k, v in base.items()}
+    doc = jsonable(base)
+    return doc if isinstance(doc, dict) else {}
+
+
 def feed_document(solution: Any, seq: int, utc_iso: str | None = None,
                   counters: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The JSON feed document for one epoch (see the module docstring)."""
     doc: dict[str, Any] = {"type": "navd.solution", "version": 1, "seq": seq,
-                           "t": finite(get(solution, "t")), "utc": utc_iso}
+                           "t": _value(solution, ("t",)), "utc": utc_iso}
     for group, items in _GROUPS.items():
-        doc[group] = {out: finite(get(solution, *names)) for out, names in items}
+        doc[group] = {out: _value(solution, names) for out, names in items}
     cov = doc["covariance"]
     if cov["var_n_m2"] is not None and cov["var_e_m2"] is not None:
         smaj, smin, orient = error_ellipse(max(cov["var_n_m2"], 0.0), max(cov["var_e_m2"], 0.0),
@@ -114,8 +138,8 @@ def feed_document(solution: Any, seq: int, utc_iso: str | None = None,
     sensors = get(solution, "sensors", "sensor_status", "status", default={})
     doc["sensors"] = ({str(k): sensor_entry(v) for k, v in sensors.items()}
                       if isinstance(sensors, Mapping) else {})
-    base = jsonable(get(solution, "counters", default={}))
-    doc["counters"] = {**(base if isinstance(base, dict) else {}), **jsonable(dict(counters or {}))}
+    doc["counters"] = {**_plain_counters(get(solution, "counters", default={})),
+                       **_plain_counters(dict(counters or {}))}
     return doc
 
 

@@ -33,7 +33,8 @@ def navs(run_dir):
     paths = {}
     for name, mode, extra in (("paper", "paper", []), ("enhanced", "enhanced", []),
                               ("again", "enhanced", []),
-                              ("every", "enhanced", ["--output-rate", "0"])):
+                              ("every", "enhanced", ["--output-rate", "0"]),
+                              ("piped", "enhanced", ["--jobs", "2"])):
         paths[name] = run_dir / f"{name}.nav.csv"
         assert main(["replay", str(run_dir / "raw.navdlog"), "--mode", mode, "--out",
                      str(paths[name]), "--quiet", *extra]) == 0
@@ -48,6 +49,11 @@ def _evaluate(nav, truth, capsys):
 
 def test_replay_is_deterministic(navs):
     assert navs["enhanced"].read_bytes() == navs["again"].read_bytes()
+
+
+def test_two_process_replay_gives_identical_output(navs):
+    # --jobs 2 decodes the IMU/DVL streams in a child process; not a byte may differ.
+    assert navs["piped"].read_bytes() == navs["enhanced"].read_bytes()
 
 
 def test_nav_file_covers_the_run(navs):
