@@ -207,7 +207,10 @@ def build_sinks(outputs: Iterable[Any], predict: PredictFn | None = None,
             sinks.append(NmeaUdpSink(out, predict=predict, utc=utc,
                                      origin_height_m=origin_height_m))
         elif isinstance(out, JsonUdpOutput):
-            sinks.append(JsonUdpSink(out, predict=predict, utc=utc))
+            # The JSON feed reports each epoch's own solution (t = the loop tick), so
+            # that `navd replay` of the recording reproduces it exactly; NMEA, which
+            # an autopilot steers by, is predicted to the time of sending.
+            sinks.append(JsonUdpSink(out, utc=utc))
         else:
             raise TypeError(f"unknown output {out!r}")
     return FanOut(sinks)
