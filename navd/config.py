@@ -310,7 +310,10 @@ def _scalar(tp: Any, value: Any, key: str) -> Any:
             return float(value)
         # PyYAML reads 1e-3 (no dot) as a string: accept what is plainly a number.
         if isinstance(value, str) and _FLOAT_RE.fullmatch(value.strip()):
-            return float(value)
+            number = float(value)
+            if not math.isfinite(number):  # 1e999 overflows to infinity
+                raise ConfigError(key, f"expected a finite number, got {value!r}")
+            return number
     elif tp is str:
         if isinstance(value, str):
             return value
@@ -403,7 +406,7 @@ def _outputs(value: Any) -> tuple[OutputConfig, ...]:
         if not isinstance(item, Mapping):
             raise ConfigError(key, f"expected a mapping, got {item!r}")
         kind = item.get("type")
-        if kind not in OUTPUT_TYPES:
+        if not isinstance(kind, str) or kind not in OUTPUT_TYPES:
             raise ConfigError(f"{key}.type", f"expected one of {', '.join(map(repr, OUTPUT_TYPES))}"
                                              f", got {kind!r}")
         body = {k: v for k, v in item.items() if k != "type"}
@@ -471,6 +474,10 @@ def _mapping_no_duplicates(loader: _StrictLoader, node: yaml.MappingNode) -> dic
     seen: dict[Any, Any] = {}
     for key_node, value_node in node.value:
         k = loader.construct_object(key_node, deep=True)
+        if not isinstance(k, str | int | float | bool) and k is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a key must be a plain scalar, not {type(k).__name__}",
+                key_node.start_mark)
         if k in seen:
             raise yaml.constructor.ConstructorError(
                 None, None, f"duplicate key {k!r}", key_node.start_mark)
@@ -502,4 +509,8 @@ def load_config(path: str | Path, fusion_cls: type[Any] | None = None) -> Config
         raise ConfigError(str(path), f"YAML syntax error at {where}: {exc.problem}") from exc
     except yaml.YAMLError as exc:
         raise ConfigError(str(path), f"YAML error: {exc}") from exc
+    except RecursionError as exc:
+        raise ConfigError(str(path), "YAML nested too deeply") from exc
+    except (ValueError, TypeError) as exc:  # e.g. `!!float abc`, an int over 4300 digits
+        raise ConfigError(str(path), f"YAML value error: {str(exc)[:200]}") from exc
     return config_from_dict(doc, fusion_cls)

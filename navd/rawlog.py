@@ -6,6 +6,7 @@ Layout (all integers little-endian)::
 
     line 1   b"#navd-rawlog v1 " + JSON object + b"\\n"     (self-description)
     records  MAGIC(2) KIND(u8) STREAM(u8) FLAGS(u16) T_NS(i64) LEN(u32)
+             HCRC(u16: low half of CRC-32 over KIND..LEN)
              PAYLOAD[LEN] CRC32(u32 over KIND..PAYLOAD)
 
 * ``MAGIC`` is ``b"\\xabR"``. ``T_NS`` is the receive time in nanoseconds on the
@@ -18,6 +19,9 @@ Layout (all integers little-endian)::
 * The file is only ever appended to, one ``write`` per record, so a crash (even
   SIGKILL) leaves every complete record readable; the reader stops cleanly at a
   torn tail and resynchronises on ``MAGIC`` past a corrupt record.
+* ``HCRC`` lets the reader reject a false ``MAGIC`` (in a payload, or in
+  garbage) at once, without waiting for the payload its bogus ``LEN`` claims:
+  reading stays linear in the input whatever it holds.
 """
 
 from __future__ import annotations
@@ -32,7 +36,8 @@ from typing import Any, BinaryIO, Final, NamedTuple
 
 MAGIC: Final = b"\xabR"
 HEADER_PREFIX: Final = b"#navd-rawlog v1 "
-_REC = struct.Struct("<2sBBHqI")
+_REC = struct.Struct("<2sBBHqIH")
+_HEAD = struct.Struct("<BBHqI")  # the part HCRC covers
 _CRC = struct.Struct("<I")
 MAX_PAYLOAD: Final = 1 << 20
 MAX_HEADER_LINE: Final = 64 * 1024
@@ -90,7 +95,8 @@ def header_line(meta: dict[str, Any] | None = None) -> bytes:
     """The first line of a log file."""
     doc = {"format": "navd-rawlog", "version": 1,
            "record": "MAGIC(2)=ab52 KIND(u8) STREAM(u8) FLAGS(u16) T_NS(i64) LEN(u32) "
-                     "PAYLOAD CRC32(u32), little-endian",
+                     "HCRC(u16, crc32(KIND..LEN) & 0xffff) PAYLOAD CRC32(u32 over KIND..PAYLOAD), "
+                     "little-endian",
            **(meta or {})}
     return HEADER_PREFIX + json.dumps(doc, sort_keys=True).encode() + b"\n"
 
@@ -103,7 +109,8 @@ def encode_record(
         raise ValueError(f"record payload {len(payload)} > {MAX_PAYLOAD}")
     if not 0 <= stream <= 255:
         raise ValueError(f"stream id {stream} out of range 0..255")
-    head = _REC.pack(MAGIC, int(kind), stream, flags, t_ns, len(payload))
+    fields = _HEAD.pack(int(kind), stream, flags, t_ns, len(payload))
+    head = MAGIC + fields + struct.pack("<H", zlib.crc32(fields) & 0xFFFF)
     crc = zlib.crc32(head[2:] + payload) & 0xFFFFFFFF
     return head + payload + _CRC.pack(crc)
 
@@ -137,68 +144,109 @@ class RawLogReader:
     def feed(self, data: bytes) -> Iterator[Record]:
         """Add ``data`` and yield every complete record now available."""
         self._buf += data
-        if not self._header_done:
-            nl = self._buf.find(b"\n")
-            if nl < 0:
-                if len(self._buf) > MAX_HEADER_LINE:
-                    self._header_done = True  # no header: read records anyway
-                return
-            line = bytes(self._buf[: nl + 1])
-            if line.startswith(HEADER_PREFIX):
-                try:
-                    self.header = json.loads(line[len(HEADER_PREFIX):])
-                except ValueError:
-                    self.header = {}
-                del self._buf[: nl + 1]
-            self._header_done = True
-        yield from self._records()
+        if not self._header_done and not self._read_header():
+            return
+        yield from self._records(eof=False)
 
-    def _records(self) -> Iterator[Record]:
+    def _read_header(self) -> bool:
+        """Parse the header line; False while more bytes are needed."""
+        buf = self._buf
+        if len(buf) < len(HEADER_PREFIX) and HEADER_PREFIX.startswith(bytes(buf)):
+            return False
+        self._header_done = True
+        if not buf.startswith(HEADER_PREFIX):
+            return True  # no header: read records anyway
+        start = len(HEADER_PREFIX)
+        try:
+            # The JSON object itself says where the header ends, so a damaged
+            # newline cannot make the header swallow the records behind it.
+            # latin-1: one character per byte, so ``end`` is a byte offset too (the
+            # writer's JSON is ASCII).
+            doc, end = json.JSONDecoder().raw_decode(buf[start : start + MAX_HEADER_LINE]
+                                                     .decode("latin-1"))
+        except (ValueError, RecursionError):
+            if b"\n" not in buf and len(buf) < MAX_HEADER_LINE:
+                self._header_done = False  # not all here yet
+                return False
+            del buf[:start]  # unreadable header: resync on the records
+            return True
+        if not isinstance(doc, dict):
+            doc = {}
+        self.header = doc
+        cut = start + end
+        if buf[cut : cut + 1] == b"\n":
+            cut += 1
+        del buf[:cut]
+        return True
+
+    def _parse(self, buf: bytearray, mv: memoryview, pos: int) -> tuple[int, Record | None]:
+        """Try a record at ``pos`` (MAGIC there): (end, record), (0, None) = need more
+        bytes, (-1, None) = not a record."""
+        size = len(buf)
+        if size - pos < _REC.size:
+            return 0, None
+        _, kind, stream, flags, t_ns, length, hcrc = _REC.unpack_from(buf, pos)
+        kind_e = _KINDS.get(kind)
+        if (kind_e is None or length > MAX_PAYLOAD
+                or zlib.crc32(mv[pos + 2 : pos + _REC.size - 2]) & 0xFFFF != hcrc):
+            return -1, None
+        body = pos + _REC.size
+        end = body + length + _CRC.size
+        if size < end:
+            return 0, None
+        if zlib.crc32(mv[pos + 2 : end - _CRC.size]) & 0xFFFFFFFF != _CRC.unpack_from(
+                buf, end - _CRC.size)[0]:
+            return -1, None
+        return end, Record(kind_e, stream, t_ns, bytes(mv[body : end - _CRC.size]), flags)
+
+    def _records(self, eof: bool) -> Iterator[Record]:
         buf = self._buf
         mv = memoryview(buf)
         pos = 0
-        size = len(buf)
-        hsize, csize = _REC.size, _CRC.size
-        unpack_head, unpack_crc, crc32 = _REC.unpack_from, _CRC.unpack_from, zlib.crc32
-        kinds, stats = _KINDS, self.stats
+        stats = self.stats
+        parse = self._parse
         try:
             while True:
                 if buf[pos : pos + 2] != MAGIC:
                     start = buf.find(MAGIC, pos)
                     if start < 0:
-                        keep = 1 if buf[-1:] == MAGIC[:1] else 0
-                        stats.bytes_skipped += size - keep - pos
-                        pos = size - keep
+                        keep = 0 if eof or buf[-1:] != MAGIC[:1] else 1
+                        stats.bytes_skipped += len(buf) - keep - pos
+                        pos = len(buf) - keep
                         return
                     stats.bytes_skipped += start - pos
                     pos = start
-                if size - pos < hsize:
-                    return
-                _, kind, stream, flags, t_ns, length = unpack_head(buf, pos)
-                kind_e = kinds.get(kind)
-                if length > MAX_PAYLOAD or kind_e is None:
+                end, rec = parse(buf, mv, pos)
+                if rec is None:
+                    if end == 0 and not eof:
+                        return  # wait for the rest of this record
+                    if end == 0:  # at the end of input: a torn record, or a damaged one
+                        nxt = buf.find(MAGIC, pos + 1)
+                        if nxt < 0:
+                            stats.truncated_tail_bytes += len(buf) - pos
+                            pos = len(buf)
+                            return
                     stats.corrupt_records += 1
                     stats.bytes_skipped += 1
                     pos += 1
                     continue
-                body = pos + hsize
-                end = body + length + csize
-                if size < end:
-                    return
-                if crc32(mv[pos + 2 : end - csize]) & 0xFFFFFFFF != unpack_crc(buf, end - csize)[0]:
-                    stats.corrupt_records += 1
-                    stats.bytes_skipped += 1
-                    pos += 1
-                    continue
-                rec = Record(kind_e, stream, t_ns, bytes(mv[body : end - csize]), flags)
                 pos = end
                 stats.records += 1
-                if kind_e is RecordKind.STREAM:
+                if rec.kind is RecordKind.STREAM:
                     self._declare(rec)
                 yield rec
         finally:
             mv.release()
             del buf[:pos]
+
+    def close(self) -> list[Record]:
+        """End of input: the records still recoverable; the rest is a torn tail."""
+        if not self._header_done:
+            self._header_done = True
+        out = list(self._records(eof=True))
+        self.stats.truncated_tail_bytes += len(self._buf)
+        self._buf.clear()
+        return out
 
     def _declare(self, rec: Record) -> None:
         try:
@@ -207,13 +255,8 @@ class RawLogReader:
                 id=rec.stream, name=str(doc.get("name", rec.stream)),
                 protocol=str(doc.get("protocol", "")), transport=str(doc.get("transport", "")),
                 extra=dict(doc.get("extra", {})))
-        except (ValueError, AttributeError, TypeError):
+        except (ValueError, AttributeError, TypeError, RecursionError):
             self.stats.corrupt_records += 1
-
-    def close(self) -> None:
-        """End of input: whatever is left is a torn tail."""
-        self.stats.truncated_tail_bytes += len(self._buf)
-        self._buf.clear()
 
 
 def read_file(path: str, chunk: int = 1 << 20) -> tuple[list[Record], RawLogReader]:
@@ -223,7 +266,7 @@ def read_file(path: str, chunk: int = 1 << 20) -> tuple[list[Record], RawLogRead
     with open(path, "rb") as fh:
         while data := fh.read(chunk):
             records.extend(reader.feed(data))
-    reader.close()
+    records.extend(reader.close())
     return records, reader
 
 

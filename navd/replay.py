@@ -138,7 +138,7 @@ def iter_records(fh: BinaryIO, reader: RawLogReader,
         yield from reader.feed(data)
         if progress is not None:
             progress(len(data))
-    reader.close()
+    yield from reader.close()
 
 
 def run_loop(records: Iterator[Record], reader: RawLogReader, sources: Sources,

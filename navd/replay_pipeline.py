@@ -109,6 +109,14 @@ def _unpack_imu(state: tuple[bytes, bytes, bytes, bytes]) -> Iterator[tuple[int,
         yield t, ms
 
 
+def _read_all(fh: Any, reader: RawLogReader, read: list[int]) -> Iterator[Any]:
+    """Every record of the file, the ones ``close`` recovers included."""
+    while data := fh.read(CHUNK):
+        read[0] += len(data)
+        yield from reader.feed(data)
+    yield from reader.close()
+
+
 def _worker(path: str, conn: Any) -> None:
     """Child: read ``path``, decode the Xsens streams, send batches of records."""
     try:
@@ -120,37 +128,36 @@ def _worker(path: str, conn: Any) -> None:
         imu = _ImuPacker()
         nbytes = 0
         sent_header = False
+        read = [0]
         with open(path, "rb") as fh:
-            while data := fh.read(CHUNK):
-                nbytes += len(data)
-                for rec in reader.feed(data):
-                    if not sent_header:
-                        conn.send_bytes(pickle.dumps(("header", reader.header), 5))
-                        sent_header = True
-                    kind = rec.kind
-                    if kind is RecordKind.DATA:
-                        name = child.get(rec.stream)
-                        if name is not None and not rec.flags & FLAG_TX:
-                            ms = sources.feed(name, rec.t_ns / 1e9, rec.payload)
-                            if child_proto[rec.stream] == "xsens":
-                                imu.add(rec.t_ns, ms)
-                                rec = rec.stream  # placeholder: "the next packed IMU record"
-                            else:
-                                rec = Predecoded(kind, rec.stream, rec.t_ns, ms, rec.flags)
-                    elif kind is RecordKind.STREAM:
-                        info = reader.streams.get(rec.stream)
-                        if info is not None and info.protocol in CHILD_PROTOCOLS:
-                            if info.name not in sources.streams:
-                                sources.add_stream(info.name, info.protocol)
-                            child[rec.stream] = info.name
-                            child_proto[rec.stream] = info.protocol
+            for rec in _read_all(fh, reader, read):
+                nbytes, read[0] = nbytes + read[0], 0
+                if not sent_header:
+                    conn.send_bytes(pickle.dumps(("header", reader.header), 5))
+                    sent_header = True
+                kind = rec.kind
+                if kind is RecordKind.DATA:
+                    name = child.get(rec.stream)
+                    if name is not None and not rec.flags & FLAG_TX:
+                        ms = sources.feed(name, rec.t_ns / 1e9, rec.payload)
+                        if child_proto[rec.stream] == "xsens":
+                            imu.add(rec.t_ns, ms)
+                            rec = rec.stream  # placeholder: "the next packed IMU record"
                         else:
-                            child.pop(rec.stream, None)
-                    batch.append(rec)
-                    if len(batch) >= BATCH:
-                        conn.send_bytes(pickle.dumps(("batch", nbytes, batch, imu.state()), 5))
-                        batch, nbytes, imu = [], 0, _ImuPacker()
-        reader.close()
+                            rec = Predecoded(kind, rec.stream, rec.t_ns, ms, rec.flags)
+                elif kind is RecordKind.STREAM:
+                    info = reader.streams.get(rec.stream)
+                    if info is not None and info.protocol in CHILD_PROTOCOLS:
+                        if info.name not in sources.streams:
+                            sources.add_stream(info.name, info.protocol)
+                        child[rec.stream] = info.name
+                        child_proto[rec.stream] = info.protocol
+                    else:
+                        child.pop(rec.stream, None)
+                batch.append(rec)
+                if len(batch) >= BATCH:
+                    conn.send_bytes(pickle.dumps(("batch", nbytes, batch, imu.state()), 5))
+                    batch, nbytes, imu = [], 0, _ImuPacker()
         conn.send_bytes(pickle.dumps(("batch", nbytes, batch, imu.state()), 5))
         conn.send_bytes(pickle.dumps(("end", reader.header, reader.stats, sources.streams), 5))
     except Exception as exc:  # reported to the parent, which raises it

@@ -1,0 +1,1 @@
+"""Fuzzing: hypothesis properties over every input surface (see docs/fuzzing.md)."""
