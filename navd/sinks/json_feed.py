@@ -24,7 +24,7 @@ import dataclasses
 import enum
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from navd.fusion.solution import SensorStatus
@@ -153,6 +153,9 @@ class JsonUdpSink:
         self._predict = predict
         self._utc = utc
         self.seq = 0
+        #: called for the daemon's own counters when a datagram is due (lazy: at 50 Hz
+        #: building them for epochs that are not sent would be waste)
+        self.counters_source: Callable[[], Mapping[str, Any]] | None = None
 
     @property
     def stats(self) -> UdpStats:
@@ -162,9 +165,11 @@ class JsonUdpSink:
     def encode(self, solution: Any) -> bytes:
         """The datagram for ``solution`` (also used by tests and a future HTTP page)."""
         stats = self.sender.stats
+        extra = dict(self.counters_source()) if self.counters_source is not None else {}
+        extra["json_datagrams_sent"] = stats.datagrams_sent
+        extra["json_send_errors"] = stats.send_errors
         doc = feed_document(solution, self.seq, self._utc().isoformat(timespec="milliseconds"),
-                            {"json_datagrams_sent": stats.datagrams_sent,
-                             "json_send_errors": stats.send_errors})
+                            extra)
         return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
 
     def emit(self, solution: Any, now: float) -> None:
