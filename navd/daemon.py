@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import signal
+import time
 from typing import Any
 
 import structlog
@@ -26,7 +28,7 @@ import structlog
 from navd import __version__
 from navd.clock import Clock, MonotonicClock
 from navd.config import Config
-from navd.devices import DvlAdapter, ImuAdapter, UsblAdapter
+from navd.devices import DvlAdapter, ImuAdapter, UsblAdapter, frame_errors, rejected
 from navd.fusion.config import FusionConfig
 from navd.fusion.estimator import Navigator
 from navd.geodesy import LocalFrame
@@ -40,19 +42,15 @@ log = structlog.get_logger("navd")
 
 #: raw-log stream ids (the same as the simulator's logs)
 STREAM_IDS = {"imu": 0, "dvl": 1, "usbl": 2}
-
-
-class _Epoch:
-    """A solution plus the daemon's own counters, as the sinks see it."""
-
-    __slots__ = ("_sol", "counters")
-
-    def __init__(self, sol: Any, counters: dict[str, Any]) -> None:
-        self._sol = sol
-        self.counters = counters
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._sol, name)
+#: a DVL reports several times a second, locked or not: this long silent, the TCP
+#: connection is taken as dead (half-open after a DVL reboot) and reopened
+DVL_IDLE_RECONNECT_S = 5.0
+#: while the recorder is stopped (disk full), try a new file this often
+RECORDER_RETRY_S = 2.0
+#: health counters are checked this often; each kind of warning at most once per
+#: ``WARN_EVERY_S`` per device (with the counts since the last one)
+HEALTH_EVERY_S = 1.0
+WARN_EVERY_S = 10.0
 
 
 class Daemon:
@@ -71,17 +69,28 @@ class Daemon:
         self.notifier = Notifier()
         self._stop = asyncio.Event()
         self._last_rx: dict[str, float] = {}
-        self._epoch_counters: dict[str, Any] = {}
         self.steps = 0
         self.overruns = 0
-        self.sinks = build_sinks(cfg.outputs, predict=self._predict,
+        self.loop_errors = 0
+        self.task_restarts = 0
+        self._tasks_n = 0
+        self._next_health = 0.0
+        self._health_prev: dict[str, int] = {}
+        self._health_warned: dict[str, tuple[float, int]] = {}
+        self.gc_max_pause_ms = 0.0
+        self.gc_slow = 0  # collections that took longer than half a loop period
+        self._gc_t0 = 0.0
+        self.sinks = build_sinks(cfg.outputs, predict=self.navigator.predict,
                                  origin_height_m=o.height_m)
+        for sink in self.sinks.sinks:  # the JSON feed carries the daemon's counters
+            if hasattr(sink, "counters_source"):
+                sink.counters_source = self._emit_counters
         self._streams = self._stream_infos()
         if cfg.recorder.enabled:
             from navd.recorder import Recorder
 
             self.recorder = Recorder.from_config(
-                cfg.recorder, self._streams, clock=self.clock.now,
+                cfg.recorder, self._streams, clock=self.clock.now, retry_s=RECORDER_RETRY_S,
                 meta={"navd_version": __version__, "origin": list(self.origin),
                       "fusion_mode": cfg.fusion_mode, "loop_rate_hz": cfg.loop.rate_hz})
         self._build_runners()
@@ -112,11 +121,13 @@ class Daemon:
         d = self.cfg.devices
         rec = self.recorder
 
-        def add(adapter: Any, opener: Any, backoff: Backoff | None = None) -> None:
+        def add(adapter: Any, opener: Any, backoff: Backoff | None = None,
+                idle_timeout_s: float | None = None) -> None:
             name = adapter.name
             self.runners[name] = DeviceRunner(
                 adapter, opener, self.clock, self.queue, STREAM_IDS[name], rec, backoff,
-                on_measurement=lambda m, n=name: self._last_rx.__setitem__(n, m.t_rx))
+                on_measurement=lambda m, n=name: self._last_rx.__setitem__(n, m.t_rx),
+                idle_timeout_s=idle_timeout_s)
 
         add(ImuAdapter(d.imu.rates), serial_opener(d.imu.port, d.imu.baudrate))
         if d.dvl is not None:
@@ -124,14 +135,11 @@ class Daemon:
                 "speed_of_sound", "range_mode", "mounting_rotation_offset", "acoustic_enabled",
                 "dark_mode_enabled", "periodic_cycling_enabled") if getattr(d.dvl, k) is not None}
             add(DvlAdapter(wanted), tcp_opener(d.dvl.host, d.dvl.port),
-                Backoff(d.dvl.reconnect_min_s, d.dvl.reconnect_max_s))
+                Backoff(d.dvl.reconnect_min_s, d.dvl.reconnect_max_s), DVL_IDLE_RECONNECT_S)
         if d.usbl is not None:
             u = d.usbl
             add(UsblAdapter(u.mode, u.beacon_id, u.interval_s, u.timeout_s, self._station_ned(),
                             self.origin), serial_opener(u.port, u.baudrate))
-
-    def _predict(self, t: float) -> Any:
-        return _Epoch(self.navigator.predict(t), self._epoch_counters)
 
     # ----------------------------------------------------------------- running
 
@@ -153,25 +161,68 @@ class Daemon:
         loop.add_signal_handler(signal.SIGHUP, self.reopen)
         log.info("navd_start", version=__version__, mode=self.cfg.fusion_mode,
                  loop_hz=self.cfg.loop.rate_hz, devices=sorted(self.runners))
-        tasks = [asyncio.create_task(r.run(), name=f"device-{n}") for n, r in self.runners.items()]
-        tasks.append(asyncio.create_task(self._loop(), name="fusion-loop"))
+        self._tame_gc()
+        tasks = {n: asyncio.create_task(r.run(), name=f"device-{n}")
+                 for n, r in self.runners.items()}
+        tasks["fusion"] = asyncio.create_task(self._loop(), name="fusion-loop")
         self.notifier.ready("navigating")
+        stop = asyncio.create_task(self._stop.wait(), name="stop")
+        code = 0
         try:
-            stop = asyncio.create_task(self._stop.wait())
-            done, _ = await asyncio.wait([stop, *tasks], return_when=asyncio.FIRST_COMPLETED)
-            for t in done:
-                if t is not stop and t.exception() is not None:
-                    log.error("task_died", task=t.get_name(), error=repr(t.exception()))
+            code = await self._supervise(stop, tasks)
         finally:
+            stop.cancel()
             self.notifier.stopping("stopping")
-            for t in tasks:
+            for t in tasks.values():
                 t.cancel()
-            for t in tasks:
+            for t in tasks.values():
                 with contextlib.suppress(asyncio.CancelledError, Exception):
                     await t
             self.close()
-        log.info("navd_stop", steps=self.steps, overruns=self.overruns)
-        return 0
+            with contextlib.suppress(ValueError):
+                gc.callbacks.remove(self._gc_timer)
+        log.info("navd_stop", steps=self.steps, overruns=self.overruns,
+                 gc_max_pause_ms=round(self.gc_max_pause_ms, 2), gc_slow=self.gc_slow)
+        return code
+
+    def _tame_gc(self) -> None:
+        """Keep the cyclic GC from stalling the loop: everything built at start-up is
+        frozen out of the collector's view (``gc.freeze``), and every collection is
+        timed (``gc_max_pause_ms`` in the JSON counters, a warning when one is slow)."""
+        gc.collect()
+        gc.freeze()
+        if self._gc_timer not in gc.callbacks:
+            gc.callbacks.append(self._gc_timer)
+
+    def _gc_timer(self, phase: str, info: dict[str, Any]) -> None:
+        if phase == "start":
+            self._gc_t0 = time.perf_counter()
+            return
+        ms = (time.perf_counter() - self._gc_t0) * 1e3
+        if ms > self.gc_max_pause_ms:
+            self.gc_max_pause_ms = ms
+        if ms > 500.0 / self.cfg.loop.rate_hz:
+            self.gc_slow += 1
+
+    async def _supervise(self, stop: asyncio.Task[Any], tasks: dict[str, asyncio.Task[Any]]
+                         ) -> int:
+        """Until ``stop``: a device task that ends (a bug: runners never return) is
+        restarted; the fusion loop ending is fatal (exit 1: systemd restarts us)."""
+        while True:
+            done, _ = await asyncio.wait([stop, *tasks.values()],
+                                         return_when=asyncio.FIRST_COMPLETED)
+            if stop in done:
+                return 0
+            for name, t in list(tasks.items()):
+                if t not in done:
+                    continue
+                err = None if t.cancelled() else t.exception()
+                log.error("task_died", task=t.get_name(), error=repr(err))
+                if name == "fusion":
+                    return 1
+                self.task_restarts += 1
+                await asyncio.sleep(0.1)  # a task that dies at once must not spin
+                tasks[name] = asyncio.create_task(self.runners[name].run(), name=t.get_name())
 
     async def _loop(self) -> None:
         clock = self.clock
@@ -194,30 +245,75 @@ class Daemon:
                 log.warning("loop_overrun", behind_s=round(-delay, 3), skipped=skip)
                 k += skip
                 t_k = t0 + k * period
-            for m in queue.drain():
-                nav.add(m)
-            sol = nav.step(t_k)
-            self.steps += 1
-            self._epoch_counters = self._counters()
-            sinks.emit(_Epoch(sol, self._epoch_counters), clock.now())
+            try:
+                for m in queue.drain():
+                    nav.add(m)
+                sol = nav.step(t_k)
+                self.steps += 1
+                sinks.emit(sol, clock.now())
+            except Exception as exc:  # one bad epoch must not end navigation
+                self.loop_errors += 1
+                if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
+                    log.error("loop_error", error=repr(exc), count=self.loop_errors)
             self.notifier.ping_if_due()
+            if t_k >= self._next_health:
+                self._next_health = t_k + HEALTH_EVERY_S
+                self._health(t_k)
+
+    def _emit_counters(self) -> dict[str, Any]:
+        """The counters for a JSON datagram being sent now (built only when one is due)."""
+        c = self._counters()
+        c["t_emit"] = self.clock.now()  # when this epoch went out (gap checks)
+        return c
 
     def _counters(self) -> dict[str, Any]:
         c: dict[str, Any] = {"steps": self.steps, "overruns": self.overruns,
-                             "queue_dropped": self.queue.dropped}
+                             "queue_dropped": self.queue.dropped,
+                             "loop_errors": self.loop_errors, "tasks": self._tasks_n,
+                             "task_restarts": self.task_restarts,
+                             "gc_max_pause_ms": round(self.gc_max_pause_ms, 2),
+                             "gc_slow": self.gc_slow}
         for name, r in self.runners.items():
             s = r.stats
             c[f"{name}_connected"] = s.connected
             c[f"{name}_connects"] = s.connects
             c[f"{name}_bytes_rx"] = s.bytes_rx
+            c[f"{name}_bytes_unrecorded"] = s.bytes_unrecorded
             c[f"{name}_last_rx"] = self._last_rx.get(name)
+            c[f"{name}_frame_errors"] = self._health_prev.get(f"{name}_frame_errors", 0)
+            c[f"{name}_rejected"] = self._health_prev.get(f"{name}_rejected", 0)
             dec = getattr(r.adapter, "decoder", None)
             if dec is not None:
                 c[f"{name}_checksum_errors"] = dec.stats.checksum_errors
                 c[f"{name}_bytes_skipped"] = dec.stats.bytes_skipped
         if self.recorder is not None:
-            c["recorder_state"] = getattr(self.recorder.status, "state", "")
+            st = self.recorder.status
+            c["recorder_state"] = getattr(st, "state", "")
+            c["recorder_records_dropped"] = getattr(st, "records_dropped", 0)
+            c["recorder_bytes_dropped"] = getattr(st, "bytes_dropped", 0)
         return c
+
+    def _health(self, now: float) -> None:
+        """Once a second: refresh the slow counters (task count, frame errors, rejected
+        measurements) and log a warning when one grew, at most once per ``WARN_EVERY_S``
+        per counter, with the growth since the last warning."""
+        self._tasks_n = len(asyncio.all_tasks())
+        cur: dict[str, int] = {}
+        for name, r in self.runners.items():
+            cur[f"{name}_frame_errors"] = frame_errors(r.adapter)
+            cur[f"{name}_rejected"] = rejected(r.adapter)
+            cur[f"{name}_adapter_errors"] = r.stats.adapter_errors
+        for key, value in cur.items():
+            t_warn, at_warn = self._health_warned.get(key, (-float("inf"), 0))
+            if value > at_warn and now - t_warn >= WARN_EVERY_S:
+                device, _, what = key.partition("_")
+                log.warning(f"{what}_seen", device=device, count=value - at_warn, total=value,
+                            reasons=dict(getattr(self.runners[device].adapter, "rejected", {}))
+                            if what == "rejected" else None)
+                self._health_warned[key] = (now, value)
+            elif key not in self._health_warned:
+                self._health_warned[key] = (-float("inf"), value)
+        self._health_prev = cur
 
     def close(self) -> None:
         """Flush and close outputs and the recorder (idempotent)."""

@@ -12,10 +12,12 @@ transport (after python-can's ``BACKENDS`` and gpsd's driver table).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections import Counter
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from drivers._core import FrameError
+from drivers.seatrac import DatReceive, NavQueryResp, PingResp, decode_navfix
 from drivers.seatrac import Decoder as SeatracDecoder
 from drivers.seatrac.session import HostSession, SessionConfig
 from drivers.seatrac.session import State as SeatracState
@@ -33,16 +35,66 @@ from drivers.xsens.packets import (
     StatusWord,
 )
 from drivers.xsens.session import StartupSession
-from navd.measurements import Measurement
+from navd.measurements import DepthSample, DvlVelocity, ImuSample, Measurement, UsblFix
 from navd.sources import DvlSource, SeatracSource, XsensSource
 
 Vec3 = tuple[float, float, float]
+_isfinite = math.isfinite
 
 
 def _drain(decoder: Any, on_msg: Callable[[Any], None]) -> None:
     while (ev := decoder.next_event()) is not None:
         if not isinstance(ev, FrameError):
             on_msg(ev)
+
+
+def _finite(values: Iterable[float | None]) -> bool:
+    """True if every value that is not None is a finite number."""
+    return all(v is None or _isfinite(v) for v in values)
+
+
+def screen(m: Measurement, rejected: Counter[str]) -> Measurement | None:
+    """A measurement fit for the fusion core, or None (counted in ``rejected``).
+
+    Wire data the codecs accept can still hold NaN or Infinity (the DVL's JSON
+    parser takes the literals; a float32 from a corrupted frame that passed its
+    checksum): one such value would poison the filter's state for good. A DVL
+    report with a non-finite velocity is passed on as *invalid* (the core then
+    counts it and flags ``DVL_REJECTED``), a non-finite figure of merit or
+    altitude is dropped; any other measurement with a non-finite value is not
+    passed on at all.
+    """
+    if not _isfinite(m.t) or not _isfinite(m.t_rx):
+        rejected["nonfinite_time"] += 1
+        return None
+    tp = type(m)
+    if tp is ImuSample:
+        if _finite(m.gyro_body_rad_s) and _finite(m.accel_body_m_s2 or ()) and _finite(
+                m.mag_body or ()) and _finite((m.roll_rad, m.pitch_rad, m.yaw_rad)):
+            return m
+        rejected["nonfinite"] += 1
+        return None
+    if tp is DvlVelocity:
+        if m.valid and not _finite(m.velocity_body_m_s):
+            rejected["nonfinite"] += 1
+            m = m._replace(valid=False)
+        if not _finite((m.fom_m_s, m.altitude_m)):
+            m = m._replace(fom_m_s=m.fom_m_s if _finite((m.fom_m_s,)) else None,
+                           altitude_m=m.altitude_m if _finite((m.altitude_m,)) else None)
+        return m
+    if tp is UsblFix:
+        n, e, _ = m.position_ned_m  # down may be NaN: "depth unknown" in a relay fix
+        if not (_isfinite(n) and _isfinite(e)):
+            rejected["nonfinite"] += 1
+            return None
+        if not _finite((m.std_m, m.range_m)):
+            m = m._replace(std_m=m.std_m if _finite((m.std_m,)) else None,
+                           range_m=m.range_m if _finite((m.range_m,)) else None)
+        return m
+    if tp is DepthSample and not _isfinite(m.depth_m):
+        rejected["nonfinite"] += 1
+        return None
+    return m
 
 
 class ImuAdapter:
@@ -62,9 +114,12 @@ class ImuAdapter:
         self.decoder = XsensDecoder()
         self.source = XsensSource()
         self.session = StartupSession(self._entries)
+        self.rejected: Counter[str] = Counter()
+        self.frame_errors = 0  # over every connection (each one gets a fresh decoder)
 
     def connected(self, now: float) -> list[bytes]:
         """Restart the configuration sequence on every (re)connect."""
+        self.frame_errors += _errors(self.decoder)
         self.decoder = XsensDecoder()
         self.session = StartupSession(self._entries)
         return [self.session.start(now)]
@@ -79,7 +134,7 @@ class ImuAdapter:
             if not session.done or not session.failed:
                 out.extend(session.handle(msg, t_rx))
             m = self.source.convert(msg, t_rx)
-            if m is not None:
+            if m is not None and (m := screen(m, self.rejected)) is not None:
                 meas.append(m)
 
         self.decoder.receive_data(data)
@@ -112,9 +167,12 @@ class DvlAdapter:
         self.decoder = DvlDecoder()
         self.source = DvlSource()
         self.session = DvlSession(wanted=wanted)
+        self.rejected: Counter[str] = Counter()
+        self.frame_errors = 0
 
     def connected(self, now: float) -> list[bytes]:
         """Start the configure plan."""
+        self.frame_errors += _errors(self.decoder)
         self.decoder = DvlDecoder()
         return self.session.connect(now)
 
@@ -126,7 +184,7 @@ class DvlAdapter:
         def on_msg(msg: Any) -> None:
             out.extend(self.session.handle(msg, t_rx))
             m = self.source.convert(msg, t_rx)
-            if m is not None:
+            if m is not None and (m := screen(m, self.rejected)) is not None:
                 meas.append(m)
 
         self.decoder.receive_data(data)
@@ -161,14 +219,18 @@ class UsblAdapter:
     def __init__(self, mode: str, beacon_id: int, interval_s: float, timeout_s: float,
                  station_ned: Vec3 | None, origin: Vec3 | None) -> None:
         self.mode = mode
+        self.beacon_id = beacon_id
         self.decoder = SeatracDecoder()
         self.source = SeatracSource(mode, station_ned, origin)
+        self.rejected: Counter[str] = Counter()
+        self.frame_errors = 0
         self._cfg = SessionConfig(beacon_id=beacon_id, mode="ping", period_s=interval_s,
                                   response_timeout_s=max(timeout_s, 0.5))
         self.session = HostSession(self._cfg)
 
     def connected(self, now: float) -> list[bytes]:
         """Restart the set-up sequence."""
+        self.frame_errors += _errors(self.decoder)
         self.decoder = SeatracDecoder()
         self.session = HostSession(self._cfg)
         return self.session.poll(now)
@@ -185,14 +247,34 @@ class UsblAdapter:
         def on_msg(msg: Any) -> None:
             if not self._listening():
                 out.extend(self.session.handle(msg, t_rx))
+            if self._foreign(msg):
+                self.rejected["foreign"] += 1
+                return
             m = self.source.convert(msg, t_rx)
-            if m is not None:
+            if m is not None and (m := screen(m, self.rejected)) is not None:
                 meas.append(m)
 
         self.decoder.receive_data(data)
         _drain(self.decoder, on_msg)
         self.session.pop_fixes()
         return out, meas
+
+    def _foreign(self, msg: Any) -> bool:
+        """A fix that is not from our beacon (reverse) or station (relay).
+
+        Another beacon's ``PING_RESP``/``NAV_QUERY_RESP`` would be placed as if it
+        came from the surveyed one, and a DAT relayed from another source (or a
+        navfix naming one) is someone else's fix: tens to hundreds of metres off.
+        """
+        tp = type(msg)
+        if tp is PingResp or tp is NavQueryResp:
+            return int(msg.fix.src_id) != self.beacon_id
+        if tp is DatReceive and self.mode == "relay":
+            if int(msg.fix.src_id) != self.beacon_id:
+                return True
+            fix = decode_navfix(bytes(msg.packet_data))
+            return fix is not None and fix.source_id != self.beacon_id
+        return False
 
     def poll(self, now: float) -> list[bytes]:
         """Set-up retries, ping schedule and timeouts."""
@@ -213,3 +295,27 @@ class UsblAdapter:
     def failure(self) -> str | None:
         """The SeaTrac session has no terminal failure: it keeps retrying."""
         return None
+
+
+def _errors(decoder: Any) -> int:
+    """Frame errors a decoder counted (checksum, malformed, oversize, truncated)."""
+    st = getattr(decoder, "stats", None)
+    if st is None:
+        return 0
+    return sum(int(getattr(st, k, 0) or 0) for k in (
+        "checksum_errors", "malformed", "oversize", "truncated"))
+
+
+def frame_errors(adapter: Any) -> int:
+    """Frame errors over every connection of ``adapter`` (the live decoder's included)."""
+    return int(getattr(adapter, "frame_errors", 0)) + _errors(getattr(adapter, "decoder", None))
+
+
+def rejected(adapter: Any) -> int:
+    """Measurements the adapter and its converter refused (non-finite, foreign, malformed,
+    clock outliers, duplicates)."""
+    n = sum(getattr(adapter, "rejected", {}).values())
+    src = getattr(adapter, "source", None)
+    for k in ("rejected", "invalid", "duplicates", "dropped"):
+        n += int(getattr(src, k, 0) or 0)
+    return n

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import math
 import time
 from collections import Counter
@@ -104,6 +105,12 @@ class ImuDevice:
         self._now = now
         self._boot = now()
         self._decoder = xsens.Decoder(bids=None)
+        #: fault injection (``navd.bench.faults``): frame -> frame (or None: not sent)
+        self.transform: Callable[[bytes], bytes | None] | None = None
+
+    def inject(self, data: bytes) -> bool:
+        """Write bench-made bytes (garbage) between frames; counted as injected."""
+        return self.port.write(data, injected=True)
 
     def device_time(self, w: float) -> float:
         """The MTi's own clock (SampleTimeFine seconds) at host time ``w``."""
@@ -155,6 +162,9 @@ class ImuDevice:
         frame = self.mti.measurement(
             self.device_time(w), quaternion=d.quaternion[i].tolist(), acc=d.acc[i].tolist(),
             gyr=d.gyr[i].tolist(), mag=d.mag[i].tolist(), status_word=int(d.status_word[i]))
+        if self.transform is not None and (frame := self.transform(frame)) is None:
+            self.samples_skipped += 1
+            return
         if self.port.write(frame):
             self.samples_sent += 1
 
@@ -185,6 +195,11 @@ class DvlDevice:
         self.seen: Counter[str] = Counter()
         self.report_writes: list[float] = []  # host time each report went out (latency)
         self.reports_skipped = 0
+        self.reports_stalled = 0
+        #: fault injection: stalled (connection open, nothing sent), frame transform
+        self.stalled = False
+        self.transform: Callable[[bytes], bytes | None] | None = None
+        self.clock_step_us = 0  # added to time_of_validity/transmission from now on
         fr = dvl_frames(res.devices.dvl)
         self._reports = list(zip(fr.t_rx.tolist(), fr.frames, strict=True))
         self._now = now
@@ -222,7 +237,19 @@ class DvlDevice:
                 self.seen[type(ev).__name__] += 1
         return b"".join(out)
 
+    def inject(self, data: bytes) -> bool:
+        """Write bench-made bytes to every client; counted as injected."""
+        return self.server.broadcast(data, injected=True) > 0
+
     def _emit(self, s: float, line: bytes) -> None:
+        if self.stalled:
+            self.reports_stalled += 1
+            return
+        if self.clock_step_us:
+            line = edit_report(line, lambda d: _step_clock(d, self.clock_step_us))
+        if self.transform is not None and (line := self.transform(line)) is None:  # type: ignore[assignment]
+            self.reports_skipped += 1
+            return
         t = self._now()  # before the write: the daemon may stamp its read before we return
         if self.server.broadcast(line):
             self.report_writes.append(t)
@@ -237,7 +264,21 @@ class DvlDevice:
         """Counters for the report."""
         return {**self.server.stats.summary(), "seen": dict(self.seen),
                 "reports_sent": len(self.report_writes), "reports_skipped": self.reports_skipped,
-                "port": self.server.port}
+                "reports_stalled": self.reports_stalled, "port": self.server.port}
+
+
+def edit_report(line: bytes, edit: Callable[[dict[str, Any]], None]) -> bytes:
+    """A DVL JSON line with its object changed by ``edit`` (same line ending)."""
+    body = line.rstrip(b"\r\n")
+    doc = json.loads(body)
+    edit(doc)
+    return json.dumps(doc, separators=(",", ":")).encode() + line[len(body):]
+
+
+def _step_clock(doc: dict[str, Any], step_us: int) -> None:
+    for key in ("time_of_validity", "time_of_transmission"):
+        if isinstance(doc.get(key), int):
+            doc[key] += step_us
 
 
 # --------------------------------------------------------------------------- USBL
@@ -283,6 +324,15 @@ class UsblDevice:
         self._host_seen = False
         self._decoder = seatrac.Decoder(role="beacon")
         self._pending: asyncio.TimerHandle | None = None
+        #: fault injection: frame transform (STATUS and relay DAT frames), ping fault
+        #: ("timeout": no answer at all, "busy": CST_XCVR_BUSY, "wrong_beacon")
+        self.transform: Callable[[bytes], bytes | None] | None = None
+        self.ping_fault: str | None = None
+        self.fix_offset_ne: tuple[float, float] | None = None  # reverse-mode outliers
+
+    def inject(self, data: bytes) -> bool:
+        """Write bench-made bytes between frames; counted as injected."""
+        return self.port.write(data, injected=True)
 
     async def start(self) -> None:
         """Power on (a new pty)."""
@@ -327,7 +377,10 @@ class UsblDevice:
 
     def _ping(self, cmd: seatrac.PingSendCmd, t: float) -> bytes:
         """Acknowledge at once; the outcome comes after the simulated round trip."""
-        if self._pending is not None:
+        if self.ping_fault == "timeout":
+            self.seen["ping_ignored"] += 1
+            return b""
+        if self._pending is not None or self.ping_fault == "busy":
             return seatrac.encode(seatrac.PingSendResp(seatrac.Cst.XCVR_BUSY, cmd.dest_id))
         reply, is_fix, delay_s = self._ping_outcome(cmd, t)
         loop = asyncio.get_running_loop()
@@ -353,9 +406,16 @@ class UsblDevice:
         then_ne = self._truth_ne(float(u.t[i]))
         if aco.position is not None:  # beacon - head: the head moved on since fix i
             p = aco.position
+            dn, de = self.fix_offset_ne or (0.0, 0.0)  # an outlier: the head seems off by it
             aco = replace(aco, position=seatrac.AcoPosition(
-                round(p.easting_m - (now_ne[1] - then_ne[1]), 1),
-                round(p.northing_m - (now_ne[0] - then_ne[0]), 1), p.depth_m))
+                round(p.easting_m - (now_ne[1] - then_ne[1]) - de, 1),
+                round(p.northing_m - (now_ne[0] - then_ne[0]) - dn, 1), p.depth_m))
+        if self.ping_fault == "wrong_beacon":  # another beacon answers, from elsewhere
+            aco = replace(aco, src_id=foreign_id(sc.station.beacon_id, self._vehicle_id))
+            if aco.position is not None:
+                p = aco.position
+                aco = replace(aco, position=seatrac.AcoPosition(
+                    round(p.easting_m + 120.0, 1), round(p.northing_m - 80.0, 1), p.depth_m))
         msg = seatrac.encode(seatrac.PingResp(aco))
         return msg, True, float(u.t_rx[i] - u.t_ping[i]) / k
 
@@ -373,6 +433,9 @@ class UsblDevice:
         if not (self.port.connected and self._host_seen):
             self.frames_skipped += 1
             return
+        if self.transform is not None and (frame := self.transform(frame)) is None:  # type: ignore[assignment]
+            self.frames_skipped += 1
+            return
         if self.port.write(frame) and is_fix:
             self.fixes_sent += 1
 
@@ -384,6 +447,11 @@ class UsblDevice:
         """Counters for the report."""
         return {**self.port.stats.summary(), "seen": dict(self.seen), "mode": self.mode,
                 "fixes_sent": self.fixes_sent, "frames_skipped": self.frames_skipped}
+
+
+def foreign_id(*taken: int) -> int:
+    """A beacon id (1-15) that is none of ``taken``."""
+    return next(i for i in range(15, 0, -1) if i not in taken)
 
 
 class _Bounded(list[Any]):

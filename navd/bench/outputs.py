@@ -36,6 +36,11 @@ class JsonEpochs:
     t: deque[float] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
     values: deque[tuple[float, ...]] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
     dvl_last_rx: deque[float] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
+    #: per epoch: (flags_value, imu, dvl, usbl state, recorder_state, var_n + var_e)
+    health: deque[tuple[int, str, str, str, str, float]] = field(
+        default_factory=lambda: deque(maxlen=MAX_KEPT))
+    seq: deque[int] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
+    t_emit: deque[float] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
     last: dict[str, Any] | None = None
     bad: int = 0
 
@@ -155,13 +160,23 @@ class OutputListener:
             counters = doc.get("counters") or {}
             vals = tuple(_num((doc.get(g) or {}).get(k)) for g, k in _FIELDS)
             sol_t = _num(doc.get("t"))
-        except (ValueError, AttributeError):
+            sensors = doc.get("sensors") or {}
+            cov = doc.get("covariance") or {}
+            health = (int(doc.get("flags_value") or 0),
+                      *(str((sensors.get(n) or {}).get("state", "")) for n in
+                        ("imu", "dvl", "usbl")),
+                      str(counters.get("recorder_state", "")),
+                      _num(cov.get("var_n_m2")) + _num(cov.get("var_e_m2")))
+        except (ValueError, AttributeError, TypeError):
             j.bad += 1
             return
         j.t_recv.append(t)
         j.t.append(sol_t)
         j.values.append(vals)
         j.dvl_last_rx.append(_num(counters.get("dvl_last_rx")))
+        j.health.append(health)  # type: ignore[arg-type]
+        j.seq.append(int(doc.get("seq") or 0))
+        j.t_emit.append(_num(counters.get("t_emit")))
         j.last = doc
         self.first_json.set()
         for pred, fut in list(self._waiters):

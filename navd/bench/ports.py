@@ -18,11 +18,14 @@ written before it would be lost without a trace (they are counted as
 
 from __future__ import annotations
 
+import array
 import asyncio
 import contextlib
 import errno
+import fcntl
 import os
 import socket
+import termios
 import time
 import tty
 from collections import deque
@@ -49,6 +52,8 @@ class PortStats:
     disconnects: int = 0
     dropped_unconnected: int = 0
     dropped_overflow: int = 0
+    injected: int = 0  # of bytes_written: garbage the bench injected (not the device's data)
+    discarded_at_close: int = 0  # written, unread by the host when the port closed (kernel)
     write_log: deque[tuple[float, int]] = field(default_factory=lambda: deque(maxlen=MAX_LOG))
 
     def wrote(self, t: float, n: int) -> None:
@@ -57,12 +62,18 @@ class PortStats:
         self.writes += 1
         self.write_log.append((t, n))
 
+    @property
+    def device_bytes(self) -> int:
+        """Bytes of the device's own data written (``bytes_written`` minus ``injected``)."""
+        return self.bytes_written - self.injected
+
     def summary(self) -> dict[str, int]:
         """The counters (no write log)."""
         return {"bytes_written": self.bytes_written, "writes": self.writes,
                 "bytes_rx": self.bytes_rx, "connects": self.connects,
                 "disconnects": self.disconnects, "dropped_unconnected": self.dropped_unconnected,
-                "dropped_overflow": self.dropped_overflow}
+                "dropped_overflow": self.dropped_overflow, "injected": self.injected,
+                "discarded_at_close": self.discarded_at_close}
 
 
 class PtyPort:
@@ -84,6 +95,8 @@ class PtyPort:
         self._writer_on = False
         self._reader_on = False
         self._watch: asyncio.Task[None] | None = None
+        self._unplugging = False
+        self._segs: deque[list[Any]] = deque()  # [nbytes, injected] of what _buf holds
         self.connected = False
 
     # ------------------------------------------------------------------ life cycle
@@ -128,18 +141,66 @@ class PtyPort:
         await self.stop(unlink=False)
         await self.start()
 
+    async def unplug(self, drain_timeout_s: float = 0.2) -> int:
+        """Pull the cable: stop writing, give the host ``drain_timeout_s`` to read what the
+        kernel holds, then close the pty and remove the symlink (as udev does).
+
+        The kernel discards unread input when a pty's master closes (the slave's
+        read returns EOF), so whatever the host had not read by then is counted in
+        ``stats.discarded_at_close`` (and returned): the bytes a real cable pull
+        loses in flight, measured rather than guessed.
+        """
+        if self._master is None:
+            return 0
+        self._unplugging = True
+        try:
+            unread = await self._drain(drain_timeout_s)
+        finally:
+            self._unplugging = False
+        self.stats.discarded_at_close += unread
+        await self.stop(unlink=True)
+        return unread
+
+    def unread(self) -> int:
+        """Bytes written that the host has not read yet (FIONREAD on the slave; 0 if closed)."""
+        if self._master is None or not self.slave_name:
+            return 0
+        try:
+            fd = os.open(self.slave_name, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        except OSError:
+            return 0
+        try:
+            n = array.array("i", [0])
+            fcntl.ioctl(fd, termios.FIONREAD, n)
+            return int(n[0]) + len(self._buf)
+        except OSError:
+            return len(self._buf)
+        finally:
+            os.close(fd)
+
+    async def _drain(self, timeout_s: float) -> int:
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        while (n := self.unread()) and loop.time() < deadline:
+            await asyncio.sleep(0.005)  # poll period of a level we cannot await
+        return n
+
     # ------------------------------------------------------------------ writing
 
-    def write(self, data: bytes) -> bool:
-        """Queue ``data`` for the daemon; False (and counted) if nobody listens or it is full."""
+    def write(self, data: bytes, injected: bool = False) -> bool:
+        """Queue ``data`` for the daemon; False (and counted) if nobody listens or it is full.
+
+        ``injected``: bench-made garbage (counted in ``stats.injected`` when written).
+        """
         if not data:
             return True
-        if not self.connected or self._master is None:
+        if not self.connected or self._master is None or self._unplugging:
             self.stats.dropped_unconnected += len(data)
             return False
         if len(self._buf) + len(data) > self._max_buffer:
             self.stats.dropped_overflow += len(data)
             return False
+        self._segs.append([len(data), injected])
         self._buf += data
         self._flush()
         return True
@@ -163,6 +224,7 @@ class PtyPort:
                     return
                 raise
             self.stats.wrote(t, n)
+            self._account(n)
             del self._buf[:n]
         loop = asyncio.get_running_loop()
         if self._buf and not self._writer_on:
@@ -171,6 +233,18 @@ class PtyPort:
         elif not self._buf and self._writer_on:
             loop.remove_writer(self._master)
             self._writer_on = False
+
+    def _account(self, n: int) -> None:
+        """``n`` bytes of ``_buf`` went out: count the injected share."""
+        while n and self._segs:
+            seg = self._segs[0]
+            k = min(n, seg[0])
+            if seg[1]:
+                self.stats.injected += k
+            seg[0] -= k
+            n -= k
+            if not seg[0]:
+                self._segs.popleft()
 
     # ------------------------------------------------------------------ reading
 
@@ -229,6 +303,7 @@ class PtyPort:
         if self._buf:
             self.stats.dropped_unconnected += len(self._buf)
             self._buf.clear()
+        self._segs.clear()
         if self.connected:
             self.connected = False
             self.stats.disconnects += 1
@@ -298,24 +373,34 @@ class TcpServerPort:
                                                 reuse_address=True)
         self.port = int(self._server.sockets[0].getsockname()[1])
 
-    async def stop(self) -> None:
-        """Stop listening and drop every client; idempotent."""
+    async def stop(self, graceful: bool = False) -> None:
+        """Stop listening and drop every client; idempotent.
+
+        ``graceful``: close each connection after its queued bytes (FIN, as a device
+        whose server process restarts), instead of resetting it (RST), which loses
+        whatever the kernel still held for the peer.
+        """
         server, self._server = self._server, None
         if server is not None:
             server.close()
         for c in list(self._clients):
             if c.transport is not None:
-                c.transport.abort()
+                if graceful:
+                    c.transport.close()
+                else:
+                    c.transport.abort()
         self._clients.clear()
         if server is not None:
-            await server.wait_closed()
+            with contextlib.suppress(TimeoutError):
+                async with asyncio.timeout(5.0):
+                    await server.wait_closed()
 
-    async def restart(self) -> None:
+    async def restart(self, graceful: bool = False) -> None:
         """Drop the clients and listen again on the same port."""
-        await self.stop()
+        await self.stop(graceful)
         await self.start()
 
-    def send_to(self, client: _Client, data: bytes) -> bool:
+    def send_to(self, client: _Client, data: bytes, injected: bool = False) -> bool:
         """Write ``data`` to one client (bounded: dropped and counted when its buffer is full)."""
         t = client.transport
         if t is None or t.is_closing():
@@ -327,11 +412,13 @@ class TcpServerPort:
         now = self._now()  # before the call: the reader may stamp its read before it returns
         t.write(data)
         self.stats.wrote(now, len(data))
+        if injected:
+            self.stats.injected += len(data)
         return True
 
-    def broadcast(self, data: bytes) -> int:
+    def broadcast(self, data: bytes, injected: bool = False) -> int:
         """Write ``data`` to every client; returns how many took it (``last_write`` = when)."""
         if not self._clients:
             self.stats.dropped_unconnected += len(data)
             return 0
-        return sum(self.send_to(c, data) for c in list(self._clients))
+        return sum(self.send_to(c, data, injected) for c in list(self._clients))

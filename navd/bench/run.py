@@ -24,9 +24,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from navd.bench import report as rep
 from navd.bench.clock import SimClock
 from navd.bench.devices import DvlDevice, ImuDevice, UsblDevice, scaled_result, stop_all
+from navd.bench.faultreport import fault_report
+from navd.bench.faults import DiskFiller, FaultContext, FaultRecord, FaultSpec, run_schedule
 from navd.bench.outputs import OutputListener
 from navd.bench.process import (
     DaemonProcess,
@@ -67,6 +71,9 @@ class BenchOptions:
     settle_s: float = 2.0  # CPU sampling starts this long after simulated t = 0
     stop_timeout_s: float = 10.0
     during: Callable[[BenchRun], Awaitable[None]] | None = None  # runs alongside the streams
+    faults: list[FaultSpec] | None = None  # fault schedule (navd.bench.faults)
+    baseline: dict[str, Any] | None = None  # a no-fault report to compare accuracy with
+    disk_mb: int = 64  # size of the recorder's tmpfs when a disk_full fault is scheduled
 
 
 @dataclass
@@ -84,6 +91,7 @@ class BenchRun:
     recorder_dir: Path
     report: dict[str, Any] = field(default_factory=dict)
     samples: list[ProcSample] = field(default_factory=list)
+    fault_records: list[FaultRecord] = field(default_factory=list)
     window: tuple[float, float] = (math.nan, math.nan)  # host time of the measured span
 
 
@@ -147,7 +155,10 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
     daemon = DaemonProcess(cfg_path, workdir / "navd.log")
     run = BenchRun(opts, workdir, res, clock, devices, listener, daemon, cfg_path, rec_dir)
     tasks: list[asyncio.Task[Any]] = []
+    disk = DiskFiller(rec_dir, opts.disk_mb) if opts.faults else None
     try:
+        if disk is not None and any(f.kind == "disk_full" for f in opts.faults or []):
+            await disk.prepare()
         for d in devices.values():
             await d.start()
         await listener.start()
@@ -163,6 +174,13 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
                  for n, d in devices.items()]
         if opts.during is not None:
             tasks.append(asyncio.create_task(opts.during(run), name="bench-during"))
+        if opts.faults:
+            st = res.scenario.station
+            ctx = FaultContext(devices, np.random.default_rng(opts.seed + 7919), disk,
+                               res.scenario.usbl.mode, st.beacon_id, st.vehicle_beacon_id,
+                               alive=lambda: daemon.running)
+            tasks.append(asyncio.create_task(
+                run_schedule(ctx, opts.faults, clock, run.fault_records), name="bench-faults"))
         await _until(listener.first_json.wait(), daemon, opts.startup_timeout_s,
                      "the first JSON output")
         settle = min(opts.settle_s, opts.duration_s / 4)
@@ -170,12 +188,14 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
         run.samples.append(proc_sample(daemon.pid))
         await _until(asyncio.gather(*tasks[:3]), daemon, opts.duration_s + 30, "the streams")
         run.samples.append(proc_sample(daemon.pid))
-        if opts.during is not None:
-            await _until(tasks[3], daemon, 30, "the test hook")
+        for t in tasks[3:]:
+            await _until(t, daemon, 60, t.get_name())
         await _wait_all_read(run)
         await daemon.terminate(opts.stop_timeout_s)
         run.window = (run.samples[0].t, run.samples[1].t)
         run.report = build_report(run)
+        if opts.faults:
+            run.report["faults"] = fault_report(run, run.fault_records, opts.baseline)
         return run
     finally:
         for t in tasks:
@@ -189,6 +209,8 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
                 await asyncio.wait_for(daemon.proc.wait(), 5)
         await stop_all(list(devices.values()))
         listener.close()
+        if disk is not None:
+            await disk.release(keep=opts.workdir is not None)
 
 
 def _bytes_rx(doc: dict[str, Any] | None) -> dict[str, int]:
@@ -198,7 +220,8 @@ def _bytes_rx(doc: dict[str, Any] | None) -> dict[str, int]:
 
 async def _wait_all_read(run: BenchRun, timeout_s: float = 3.0) -> None:
     """Until a JSON epoch shows the daemon has read every byte the devices wrote."""
-    written = {n: d.port.stats.bytes_written for n, d in run.devices.items()}
+    written = {n: d.port.stats.bytes_written - d.port.stats.discarded_at_close
+               for n, d in run.devices.items()}
     if all(_bytes_rx(run.listener.json.last)[n] >= written[n] for n in written):
         return
     with contextlib.suppress(TimeoutError):

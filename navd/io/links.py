@@ -56,6 +56,13 @@ class Link:
         if data and not self.transport.is_closing():
             self.transport.write(data)  # type: ignore[attr-defined]
 
+    def buffered(self) -> int:
+        """Bytes written but not yet taken by the kernel."""
+        try:
+            return int(self.transport.get_write_buffer_size())  # type: ignore[attr-defined]
+        except (AttributeError, TypeError):
+            return 0
+
     async def wait_closed(self) -> Exception | None:
         """Until the device goes away; returns the cause, if any."""
         return await self.protocol.closed

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,6 +25,9 @@ from navd.io.links import Backoff, Link, Opener
 from navd.measurements import Measurement
 
 log = structlog.get_logger("navd.io")
+
+#: bytes queued for a device that does not read them before new writes are dropped
+MAX_TX_BUFFER = 64 * 1024
 
 
 class Adapter(Protocol):
@@ -59,8 +63,8 @@ class Adapter(Protocol):
 class Recorder(Protocol):
     """Where every byte goes (``navd.recorder.Recorder``)."""
 
-    def data(self, stream: int, t_ns: int, payload: bytes, tx: bool = False) -> None:
-        """Record one chunk."""
+    def data(self, stream: int, t_ns: int, payload: bytes, tx: bool = False) -> bool | None:
+        """Record one chunk (False: dropped, e.g. the disk is full)."""
         ...
 
 
@@ -74,10 +78,15 @@ class LinkStats:
     bytes_rx: int = 0
     bytes_tx: int = 0
     queue_dropped: int = 0
+    bytes_unrecorded: int = 0  # rx bytes the recorder could not keep (disk full, I/O error)
+    tx_dropped: int = 0  # bytes not sent: the link's write buffer was full
+    adapter_errors: int = 0  # exceptions out of the adapter (bugs; the link is reopened)
+    idle_reconnects: int = 0  # links dropped for silence (``idle_timeout_s``)
     connected: bool = False
     last_rx: float | None = None
+    last_connect: float | None = None
     last_error: str = ""
-    reconnect_times_s: list[float] = field(default_factory=list)
+    reconnect_times_s: deque[float] = field(default_factory=lambda: deque(maxlen=64))
 
 
 class MeasurementQueue:
@@ -111,7 +120,9 @@ class DeviceRunner:
     def __init__(self, adapter: Adapter, opener: Opener, clock: Clock, queue: MeasurementQueue,
                  stream_id: int, recorder: Recorder | None = None,
                  backoff: Backoff | None = None, open_timeout_s: float = 2.0,
-                 on_measurement: Callable[[Measurement], None] | None = None) -> None:
+                 on_measurement: Callable[[Measurement], None] | None = None,
+                 idle_timeout_s: float | None = None,
+                 max_tx_buffer: int = MAX_TX_BUFFER) -> None:
         self.adapter = adapter
         self._opener = opener
         self._clock = clock
@@ -121,14 +132,17 @@ class DeviceRunner:
         self._backoff = backoff or Backoff()
         self._open_timeout = open_timeout_s
         self._on_measurement = on_measurement
+        self._idle = idle_timeout_s
+        self._max_tx = max_tx_buffer
         self._link: Link | None = None
         self._wake = asyncio.Event()
         self._lost_at: float | None = None
         self.stats = LinkStats()
 
     def _record(self, t: float, data: bytes, tx: bool) -> None:
-        if self._recorder is not None:
-            self._recorder.data(self._stream, int(t * 1e9), data, tx)
+        if self._recorder is not None and self._recorder.data(
+                self._stream, int(t * 1e9), data, tx) is False and not tx:
+            self.stats.bytes_unrecorded += len(data)
 
     def _send(self, chunks: list[bytes]) -> None:
         link = self._link
@@ -137,6 +151,9 @@ class DeviceRunner:
         now = self._clock.now()
         for data in chunks:
             if data:
+                if link.buffered() + len(data) > self._max_tx:  # the device does not read
+                    self.stats.tx_dropped += len(data)
+                    continue
                 link.write(data)
                 self.stats.bytes_tx += len(data)
                 self._record(now, data, True)
@@ -149,7 +166,10 @@ class DeviceRunner:
         try:
             replies, measurements = self.adapter.feed(t_rx, data)
         except Exception as exc:  # a codec bug must not take the device down
-            log.error("adapter_error", device=self.adapter.name, error=repr(exc))
+            self.stats.adapter_errors += 1
+            if self.stats.adapter_errors <= 10 or self.stats.adapter_errors % 1000 == 0:
+                log.error("adapter_error", device=self.adapter.name, error=repr(exc),
+                          count=self.stats.adapter_errors)
             return
         for m in measurements:
             self._queue.put(m)
@@ -159,42 +179,77 @@ class DeviceRunner:
             self._send(replies)
 
     async def run(self) -> None:
-        """Connect, serve, reconnect — until cancelled."""
+        """Connect, serve, reconnect — until cancelled. No device fault ends it."""
         while True:
             try:
                 link = await asyncio.wait_for(self._opener(self._clock, self._on_data),
                                               self._open_timeout)
-            except (TimeoutError, OSError) as exc:
-                self.stats.open_failures += 1
-                msg = f"{type(exc).__name__}: {exc}"
-                if msg != self.stats.last_error:
-                    log.warning("device_open_failed", device=self.adapter.name, error=msg)
-                self.stats.last_error = msg
+            except (TimeoutError, OSError, ValueError) as exc:
+                # ValueError: pyserial's answer to some bad port settings/paths
+                self._open_failed(exc)
                 await asyncio.sleep(self._backoff.next_delay())
                 continue
-            await self._serve(link)
+            except Exception as exc:  # an opener bug: log it, keep trying
+                self._open_failed(exc, unexpected=True)
+                await asyncio.sleep(self._backoff.next_delay())
+                continue
+            try:
+                await self._serve(link)
+            except Exception as exc:  # an adapter bug: drop the link, start over
+                self.stats.adapter_errors += 1
+                log.error("device_error", device=self.adapter.name, error=repr(exc))
             await asyncio.sleep(self._backoff.next_delay())
+
+    def _open_failed(self, exc: BaseException, unexpected: bool = False) -> None:
+        self.stats.open_failures += 1
+        msg = f"{type(exc).__name__}: {exc}"
+        if msg != self.stats.last_error:  # one line per distinct cause, not per retry
+            (log.error if unexpected else log.warning)(
+                "device_open_failed", device=self.adapter.name, error=msg)
+        self.stats.last_error = msg
+
+    def _timeout(self) -> float | None:
+        """Seconds until the adapter's next deadline or the idle limit, whichever is first."""
+        now = self._clock.now()
+        deadline = self.adapter.next_deadline()
+        if self._idle is not None:
+            ref = self.stats.last_rx if self.stats.last_rx is not None else now
+            ref = max(ref, self.stats.last_connect or ref)
+            idle_at = ref + self._idle
+            deadline = idle_at if deadline is None else min(deadline, idle_at)
+        return None if deadline is None else max(0.0, deadline - now)
+
+    def _silent(self) -> bool:
+        if self._idle is None:
+            return False
+        ref = max(self.stats.last_rx or -math.inf, self.stats.last_connect or -math.inf)
+        return self._clock.now() - ref >= self._idle
 
     async def _serve(self, link: Link) -> None:
         self._link = link
         self.stats.connects += 1
         self.stats.connected = True
         now = self._clock.now()
+        self.stats.last_connect = now
         if self._lost_at is not None:
             self.stats.reconnect_times_s.append(now - self._lost_at)
         log.info("device_connected", device=self.adapter.name, link=link.description)
-        self._send(self.adapter.connected(now))
         closed = asyncio.ensure_future(link.wait_closed())
         try:
+            self._send(self.adapter.connected(now))
             while not closed.done():
-                deadline = self.adapter.next_deadline()
-                timeout = None if deadline is None else max(0.0, deadline - self._clock.now())
+                timeout = self._timeout()
                 self._wake.clear()
                 wake = asyncio.ensure_future(self._wake.wait())
                 await asyncio.wait({closed, wake}, timeout=timeout,
                                    return_when=asyncio.FIRST_COMPLETED)
                 wake.cancel()
                 if closed.done():
+                    break
+                if self._silent():
+                    self.stats.idle_reconnects += 1
+                    log.warning("device_silent", device=self.adapter.name,
+                                seconds=self._idle, action="reconnect")
                     break
                 self._send(self.adapter.poll(self._clock.now()))
                 reason = self.adapter.failure()
@@ -219,4 +274,6 @@ class DeviceRunner:
         """Counters for the JSON feed and logs."""
         s = self.stats
         return {"connected": s.connected, "connects": s.connects, "open_failures": s.open_failures,
-                "bytes_rx": s.bytes_rx, "bytes_tx": s.bytes_tx, "last_error": s.last_error}
+                "bytes_rx": s.bytes_rx, "bytes_tx": s.bytes_tx, "last_error": s.last_error,
+                "bytes_unrecorded": s.bytes_unrecorded, "tx_dropped": s.tx_dropped,
+                "adapter_errors": s.adapter_errors, "idle_reconnects": s.idle_reconnects}

@@ -142,6 +142,12 @@ class _Shifted:
         return getattr(self._base, name)
 
 
+def epoch_time(solution: Any, now: float) -> float:
+    """The epoch's own time (``solution.t``, the loop tick) if it has one, else ``now``."""
+    t = getattr(solution, "t", None)
+    return t if type(t) is float and t - t == 0.0 else now
+
+
 class RateGate:
     """Lets an epoch through at most every ``1/rate_hz`` s, without drifting."""
 
@@ -152,7 +158,12 @@ class RateGate:
         self._next: float | None = None
 
     def due(self, now: float) -> bool:
-        """True if an output is due at ``now`` (then the next slot is scheduled)."""
+        """True if an output is due at ``now`` (then the next slot is scheduled).
+
+        Sinks pass the epoch's own time (the loop tick), not the wall clock, so
+        that scheduling jitter cannot make an output rate equal to the loop rate
+        drop an epoch.
+        """
         if self._next is None or now >= self._next - 1e-9:
             # Stay on the grid while on time; restart it after a stall.
             base = self._next if self._next is not None and now - self._next < self.period \

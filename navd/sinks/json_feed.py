@@ -28,7 +28,16 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from navd.fusion.solution import SensorStatus
-from navd.sinks.base import PredictFn, RateGate, UtcFn, finite, flag_names, get, utc_now
+from navd.sinks.base import (
+    PredictFn,
+    RateGate,
+    UtcFn,
+    epoch_time,
+    finite,
+    flag_names,
+    get,
+    utc_now,
+)
 from navd.sinks.nmea import error_ellipse
 from navd.sinks.udp import UdpSender, UdpStats
 
@@ -175,7 +184,7 @@ class JsonUdpSink:
     def emit(self, solution: Any, now: float) -> None:
         """Send one datagram if due at ``now`` (the solution as it is; JSON is not a now-cast
         unless ``predict`` is given)."""
-        if not self.gate.due(now):
+        if not self.gate.due(epoch_time(solution, now)):
             return
         sol = self._predict(now) if self._predict is not None else solution
         self.sender.send([self.encode(sol)])

@@ -17,7 +17,7 @@ from typing import Any
 
 import structlog
 
-from navd.sinks.base import PredictFn, RateGate, UtcFn, predicted, utc_now
+from navd.sinks.base import PredictFn, RateGate, UtcFn, epoch_time, predicted, utc_now
 from navd.sinks.nmea import Fix, NmeaEncoder
 
 __all__ = ["NmeaUdpSink", "UdpSender", "UdpStats"]
@@ -42,7 +42,10 @@ class UdpSender:
 
     Host names are resolved when the sender is made (use IP addresses on a vehicle:
     a resolver that hangs would stall the caller); a destination that failed to
-    resolve is retried on the next ``send``. One socket per address family.
+    resolve is retried on the next ``send``. One *connected* socket per
+    destination: a connected UDP socket only accepts datagrams from its peer, so
+    the daemon has no socket listening on the network (and ICMP errors from a
+    missing receiver come back as counted send errors).
     """
 
     def __init__(self, destinations: Sequence[tuple[str, int]]) -> None:
@@ -50,7 +53,7 @@ class UdpSender:
             raise ValueError("no UDP destination")
         self.destinations = [(str(h), int(p)) for h, p in destinations]
         self.stats = UdpStats()
-        self._socks: dict[int, socket.socket] = {}
+        self._socks: dict[int, socket.socket] = {}  # destination index -> socket
         self._addrs: list[tuple[int, Any] | None] = [self._resolve(d) for d in self.destinations]
         self._closed = False
 
@@ -65,12 +68,17 @@ class UdpSender:
         family, _, _, _, sockaddr = infos[0]
         return family, sockaddr
 
-    def _sock(self, family: int) -> socket.socket:
-        sock = self._socks.get(family)
+    def _sock(self, i: int, family: int, sockaddr: Any) -> socket.socket:
+        sock = self._socks.get(i)
         if sock is None:
             sock = socket.socket(family, socket.SOCK_DGRAM)
-            sock.setblocking(False)
-            self._socks[family] = sock
+            try:
+                sock.setblocking(False)
+                sock.connect(sockaddr)
+            except OSError:
+                sock.close()
+                raise
+            self._socks[i] = sock
         return sock
 
     def _note_error(self, text: str) -> None:
@@ -91,14 +99,14 @@ class UdpSender:
                     continue
             family, sockaddr = addr
             try:
-                sock = self._sock(family)
+                sock = self._sock(i, family, sockaddr)
             except OSError as exc:
-                self.stats.send_errors += 1
+                self.stats.send_errors += len(payloads)
                 self._note_error(f"socket: {exc}")
                 continue
             for data in payloads:
                 try:
-                    sock.sendto(data, sockaddr)
+                    sock.send(data)
                 except BlockingIOError:
                     self.stats.dropped_would_block += 1
                 except OSError as exc:
@@ -146,7 +154,7 @@ class NmeaUdpSink:
 
     def emit(self, solution: Any, now: float) -> None:
         """Send a burst if one is due at ``now``."""
-        if not self.gate.due(now):
+        if not self.gate.due(epoch_time(solution, now)):
             return
         sol = predicted(solution, now, self._predict)
         fix = Fix.from_solution(sol, self._origin_height_m)
