@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -134,6 +135,7 @@ class Recorder:
         self._meta = dict(meta or {})
         self._write = write
         self.status = RecorderStatus()
+        self._fsync_busy = threading.Event()
         self._writer: RawLogWriter | None = None
         self._file: _RecordFile | None = None
         self._opened_at = 0.0
@@ -237,9 +239,36 @@ class Recorder:
         if self._file is None or self.fsync == "never":
             return
         now = self._clock()
-        if force or now - self._last_fsync >= self.fsync_interval_s:
+        if force:
             os.fsync(self._file.fd)
             self._last_fsync = now
+        elif now - self._last_fsync >= self.fsync_interval_s:
+            self._last_fsync = now
+            self._fsync_in_background(self._file.fd)
+
+    def _fsync_in_background(self, fd: int) -> None:
+        """The periodic fsync, off the caller's thread: on a slow disk it can take
+        hundreds of ms, and the caller is the daemon's event loop. It works on a
+        duplicate of the descriptor, so a rotation may close the file meanwhile;
+        while one is still running, the next is skipped."""
+        if self._fsync_busy.is_set():
+            return
+        try:
+            dup = os.dup(fd)
+        except OSError:
+            return
+        self._fsync_busy.set()
+
+        def work() -> None:
+            try:
+                os.fsync(dup)
+            except OSError as exc:
+                log.warning("recording_fsync_failed", error=repr(exc))
+            finally:
+                os.close(dup)
+                self._fsync_busy.clear()
+
+        threading.Thread(target=work, name="navd-fsync", daemon=True).start()
 
     def _new_path(self) -> tuple[Path, int]:
         stamp = self._utc().astimezone(UTC)

@@ -232,9 +232,12 @@ def test_from_config(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("policy", ["never", "interval", "always"])
 def test_fsync_policies(tmp_path: Path, policy: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    calls: list[int] = []
+    import threading
+
+    calls: list[str] = []
     real = os.fsync
-    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(fd), real(fd))[1])
+    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(threading.current_thread().name),
+                                                 real(fd))[1])
     clock = ManualClock()
     rec = Recorder(tmp_path, STREAMS, fsync=policy, fsync_interval_s=1.0,  # type: ignore[arg-type]
                    clock=clock.now, utc=FakeUtc())
@@ -242,12 +245,18 @@ def test_fsync_policies(tmp_path: Path, policy: str, monkeypatch: pytest.MonkeyP
     for i in range(10):
         rec.data(1, i, b"z")
         clock.advance(0.25)
+        # the periodic fsync runs in a thread: let it finish (bounded wait)
+        for _ in range(1000):
+            if not rec._fsync_busy.is_set():
+                break
+            threading.Event().wait(0.001)
     if policy == "never":
         assert calls == []
     elif policy == "always":
         assert len(calls) == 10
     else:
         assert 2 <= len(calls) <= 3
+        assert all(name == "navd-fsync" for name in calls)  # never on the caller's thread
 
 
 @pytest.fixture
