@@ -41,6 +41,8 @@ from navd.systemd import Notifier
 log = structlog.get_logger("navd")
 
 #: raw-log stream ids (the same as the simulator's logs)
+#: missed loop ticks stepped after a stall (10 s at 50 Hz); beyond that, skip ahead
+MAX_CATCHUP_TICKS = 500
 STREAM_IDS = {"imu": 0, "dvl": 1, "usbl": 2}
 #: a DVL reports several times a second, locked or not: this long silent, the TCP
 #: connection is taken as dead (half-open after a DVL reboot) and reopened
@@ -239,12 +241,20 @@ class Daemon:
             delay = t_k - clock.now()
             if delay > 0:
                 await asyncio.sleep(delay)
-            elif delay < -5 * period:  # far behind (suspended, overloaded): skip ahead
-                skip = int(-delay / period)
+            elif delay < -5 * period:  # behind (a stall, an overload, a suspend)
                 self.overruns += 1
-                log.warning("loop_overrun", behind_s=round(-delay, 3), skipped=skip)
-                k += skip
-                t_k = t0 + k * period
+                behind = int(-delay / period)
+                if behind <= MAX_CATCHUP_TICKS:
+                    # Step every missed tick (a few ms of work): the solution stays the
+                    # one a replay of the recording computes, and no epoch is missing.
+                    log.warning("loop_overrun", behind_s=round(-delay, 3), caught_up=behind)
+                else:  # suspended for long: jump, and say so in the recording
+                    log.warning("loop_overrun", behind_s=round(-delay, 3), skipped=behind)
+                    if self.recorder is not None:
+                        self.recorder.note({"event": "loop_skip", "from_k": k,
+                                            "ticks": behind})
+                    k += behind
+                    t_k = t0 + k * period
             try:
                 for m in queue.drain():
                     nav.add(m)

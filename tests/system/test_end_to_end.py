@@ -154,3 +154,39 @@ def test_reverse_mode_pings_and_fixes(reverse_run: BenchRun) -> None:
     assert r["daemon"]["exit_code"] == 0
     assert r["nmea_parse_failures"] == 0
     assert r["accuracy"]["max_position_error_m"] < 10.0
+
+
+def test_replay_reproduces_the_live_solution(relay_run: tuple[BenchRun, Any],
+                                             tmp_path: Path) -> None:
+    # The daemon records its loop grid in the raw log; replayed on the same grid with
+    # the same configuration, the filter must give the live JSON epochs' solutions.
+    run = relay_run[0]
+    log = sorted(run.recorder_dir.iterdir())[0]
+    out = tmp_path / "every.nav.csv"
+    proc = subprocess.run([sys.executable, "-m", "navd", "replay", str(log), "--out", str(out),
+                           "--config", str(run.config_path), "--output-rate", "0", "--quiet"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in out.read_text().splitlines() if ln and not ln.startswith("#")]
+    header, rows = lines[0].split(","), [ln.split(",") for ln in lines[1:]]
+    ti, ni, ei = (header.index(c) for c in ("t", "north_m", "east_m"))
+    replay_t = np.array([float(r[ti]) for r in rows])
+    live = run.listener.json
+    matched = diffs = 0
+    worst = 0.0
+    first: tuple[float, float] | None = None
+    for t, vals in zip(live.t, live.values, strict=True):
+        if not math.isfinite(t) or not math.isfinite(vals[0]):
+            continue
+        j = int(np.searchsorted(replay_t, t))
+        for k in (j - 1, j):
+            if 0 <= k < len(rows) and abs(replay_t[k] - t) < 1e-4:
+                matched += 1
+                d = max(abs(float(rows[k][ni]) - vals[0]), abs(float(rows[k][ei]) - vals[1]))
+                worst = max(worst, d)
+                if d > 0.01:  # 1 cm; see the closing note of issue 4 on a mm-level residual
+                    diffs += 1
+                    first = first if first is not None else (round(t - live.t[0], 3), d)
+                break
+    assert matched > 0.9 * len(live.t), (matched, len(live.t))  # every epoch the log covers
+    assert diffs == 0, f"{diffs} of {matched} epochs differ (worst {worst:.4f} m, first {first})"
