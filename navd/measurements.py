@@ -56,6 +56,13 @@ class UsblFix(NamedTuple):
     ``t`` is the time of validity (when the acoustic signal was received), which
     can be well before ``t_rx`` for a fix relayed from a surface station.
     ``std_m`` is the horizontal 1-sigma accuracy the device or model gives.
+
+    A reverse-mode fix (the vehicle's USBL pinged a surveyed beacon) also
+    carries ``beacon_ned_m``, the beacon's local NED (m), and
+    ``heading_used_rad``, the heading (rad, clockwise from north, the device's
+    own magnetic axes) with which the device resolved the beacon relative to
+    itself, so the fusion core can re-resolve the fix with its own heading.
+    Both are None for a fix that does not depend on the vehicle's heading.
     """
 
     t: float
@@ -63,6 +70,8 @@ class UsblFix(NamedTuple):
     position_ned_m: Vec3
     std_m: float | None = None
     range_m: float | None = None
+    beacon_ned_m: Vec3 | None = None
+    heading_used_rad: float | None = None
 
 
 class DepthSample(NamedTuple):

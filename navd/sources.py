@@ -276,7 +276,9 @@ class SeatracSource:
     pings a surveyed beacon; the ACOFIX position block of ``PING_RESP`` or
     ``NAV_QUERY_RESP`` is the beacon relative to the vehicle's X150 (northing,
     easting in local axes), so the vehicle's USBL head is at
-    ``beacon_ned - relative`` horizontally, at the X150's own depth.
+    ``beacon_ned - relative`` horizontally, at the X150's own depth. A reverse
+    fix carries the beacon position and the ACOFIX header's yaw (the heading
+    the X150 resolved it with) in ``UsblFix.beacon_ned_m``/``heading_used_rad``.
     ``CID_STATUS`` with the environment group gives the depth, its TIMESTAMP
     (ms) mapped onto the host clock by a ``ClockOffsetFilter``.
 
@@ -367,8 +369,11 @@ class SeatracSource:
         # remote's depth per DG-p.49 but relative per DUNE; it is not needed.)
         rng = aco.range.range_dist_m if aco.range is not None else None
         std = math.hypot(REVERSE_RANGE_STD_M, rng * REVERSE_ANGLE_STD_RAD) if rng else None
+        # The X150 resolved the position block with its own AHRS attitude, whose
+        # yaw the ACOFIX header reports (DG-p.46): passed on so the core can
+        # re-resolve the fix with its own heading.
         return UsblFix(t_rx, t_rx, (bn - pos.northing_m, be - pos.easting_m, aco.depth_local_m),
-                       std, rng)
+                       std, rng, self.station_ned, aco.yaw_deg * _DEG)
 
 
 # --------------------------------------------------------------------------- the stream set

@@ -46,10 +46,20 @@ class FusionConfig:
         init_dvl_scale_std: enhanced: initial residual DVL-scale 1-sigma (-).
         q_heading_bias_rad2_s: enhanced: heading-bias random walk while holding a
             course (rad²/s): slow change with location (≈0.5° per 10 min).
-        q_heading_bias_turn_rad2_rad: enhanced: extra heading-bias variance per radian
-            turned (rad²/rad). Magnetic deviation is a function of heading (a few
-            degrees peak, first and second harmonics), so a turn of Δψ can change
-            the bias by up to ~amplitude·Δψ; this lets the filter re-learn it.
+        q_heading_bias_turn_rad2_rad: enhanced: extra variance of the constant
+            heading-bias state b0 per radian turned (rad²/rad). The deviation's
+            first and second harmonics are states of their own (``heading``,
+            H1), so this only covers what they leave: higher harmonics and
+            heeling error of a few tenths of a degree, which a quarter turn can
+            change by their full size: (0.3°)² per π/2 rad ≈ 2e-5.
+        init_deviation_std_deg: enhanced: prior 1-sigma of each deviation harmonic
+            a1, b1, a2, b2 (deg). A swung (compensated) compass on a small AUV
+            keeps its deviation within a couple of degrees; the prior also keeps
+            the deviation at headings never visited near zero.
+        q_deviation_rad2_s: enhanced: random walk of each deviation harmonic
+            (rad²/s). The vehicle's magnetic signature is fixed up to payload or
+            battery-current changes and the slowly varying local field, a fraction
+            of a degree per hour: (0.2°)²/h ≈ 3.4e-9.
         q_dvl_scale_1_s: enhanced: residual DVL-scale random walk (1/s).
         gate_probability: enhanced: χ² gate probability for USBL and DVL innovations.
         gate_reacquire_count: enhanced: after this many consecutive rejected USBL
@@ -59,6 +69,12 @@ class FusionConfig:
         timeout_dvl_s: no accepted DVL velocity for this long sets DVL_TIMEOUT (s).
         timeout_usbl_s: no accepted USBL fix for this long sets USBL_TIMEOUT (s).
         timeout_depth_s: no depth sample for this long sets DEPTH_TIMEOUT (s).
+        reverse_heading_jacobian: enhanced, reverse-mode USBL: give the re-resolved
+            fix its heading-error columns ``-J r f`` in H (``heading`` H4) instead
+            of taking it as a position. Off by default: with one beacon the heading
+            error is unobservable either way (its states are frozen, see
+            ``enhanced``), and on the simulated trials the Jacobian form came out
+            worse (mean error +15-25 %) than the plain one.
         history_s: enhanced: how far back a late USBL fix can be applied at its
             time of validity (s); older fixes are dropped and counted as rejected.
     """
@@ -80,7 +96,9 @@ class FusionConfig:
     init_heading_bias_std_deg: float = 5.0
     init_dvl_scale_std: float = 0.02
     q_heading_bias_rad2_s: float = 1.3e-7
-    q_heading_bias_turn_rad2_rad: float = 4.0e-4
+    q_heading_bias_turn_rad2_rad: float = 2.0e-5
+    init_deviation_std_deg: float = 2.0
+    q_deviation_rad2_s: float = 3.4e-9
     q_dvl_scale_1_s: float = 1.0e-9
     gate_probability: float = 0.999
     gate_reacquire_count: int = 5
@@ -89,6 +107,7 @@ class FusionConfig:
     timeout_usbl_s: float = 15.0
     timeout_depth_s: float = 2.0
     history_s: float = 10.0
+    reverse_heading_jacobian: bool = False
 
     def __post_init__(self) -> None:
         """Reject values the filters cannot use."""

@@ -91,11 +91,17 @@ _EYE: dict[int, np.ndarray] = {}
 
 
 def update(x: np.ndarray, P: np.ndarray, z: np.ndarray, R: np.ndarray, H: np.ndarray,
-           residual: Residual | None = None, hx: np.ndarray | None = None) -> UpdateResult:
+           residual: Residual | None = None, hx: np.ndarray | None = None,
+           consider: slice | None = None) -> UpdateResult:
     """Measurement update, eq. (19) / (22) / (23), Joseph form.
 
     ``K = P H^T (H P H^T + R)^-1``, ``x = x + K y``,
     ``P = (I - K H) P (I - K H)^T + K R K^T``.
+
+    ``consider`` (navd's addition, not in the paper): states whose rows of K are
+    zeroed (Schmidt-Kalman "consider" states): their uncertainty enters S and the
+    cross-covariances, but this measurement does not move them. The Joseph form
+    keeps P exact for that sub-optimal gain.
 
     Args:
         x: prior state, shape (n,).
@@ -105,6 +111,7 @@ def update(x: np.ndarray, P: np.ndarray, z: np.ndarray, R: np.ndarray, H: np.nda
         H: measurement matrix (the Jacobian of ``h`` for an EKF), shape (m, n).
         residual: ``residual(z, hx) -> y``; replace it for angles (wrap to ±π).
         hx: predicted measurement ``h(x)``, shape (m,); defaults to ``H x``.
+        consider: states this update must not move (see above).
     """
     pred = H @ x if hx is None else hx
     y = residual(z, pred) if residual is not None else z - pred
@@ -112,6 +119,8 @@ def update(x: np.ndarray, P: np.ndarray, z: np.ndarray, R: np.ndarray, H: np.nda
     S = H @ PHt + R
     Sinv = inv_small(S)
     K = PHt @ Sinv
+    if consider is not None:
+        K[consider] = 0.0
     n = x.shape[0]
     eye = _EYE.get(n)
     if eye is None:

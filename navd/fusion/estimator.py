@@ -67,9 +67,8 @@ class Navigator:
         self._C_t = math.nan
         self._att_ring: deque[tuple[float, float, float, float]] = deque(maxlen=4096)
         self._ring_t = -math.inf
-        self._v_dvl = (0.0, 0.0, 0.0)
+        self._v_dvl, self._depth = (0.0, 0.0, 0.0), 0.0
         self._dr: list[float] | None = None
-        self._depth = 0.0
         self._fix: tuple[float, float, float] | None = None
         self._fix_out = True  # the last step's solution carried ``_fix``
         self._paper_usbl: list[tuple[float, tuple[float, float], np.ndarray]] = []
@@ -79,11 +78,8 @@ class Navigator:
         self._last = [-math.inf] * 4
         self._seen = [False] * 4
         self._rejected_last = [False] * 4
-        self._acc = [0] * 4
-        self._rej = [0] * 4
-        self._n_imu = 0
-        self._seen_imu = False
-        self._dirty = True
+        self._acc, self._rej = [0] * 4, [0] * 4
+        self._n_imu, self._seen_imu, self._dirty = 0, False, True
         self._deadline = -math.inf
         self._states: tuple[str, ...] = ()
         self._flags = NavFlags.NONE
@@ -261,21 +257,24 @@ class Navigator:
         self._mark(1, m.t, self.filter.update_dvl(t_apply, z, R) is not None)
 
     def _usbl(self, m: UsblFix) -> None:
-        cfg = self.config
-        r, p, y = self._attitude_at(m.t)
-        y -= self.filter.heading_bias()[0]
+        """Eq. (15) with the corrected heading; in enhanced mode a reverse fix is first
+        re-resolved with it (``heading`` H3, navd's addition: not in the paper)."""
+        cfg, f = self.config, self.filter
+        r, p, psi = self._attitude_at(m.t)
+        y = psi - f.heading_bias(psi)[0]
         zt = usbl_correct(m.position_ned_m, dcm_body_to_ned_f(r, p, y), cfg.lever_arm_usbl_m)
         z = (zt[0], zt[1])
-        self._fix = (m.t, z[0], z[1])
+        self._fix = (m.t, z[0], z[1])  # the fix as given (the raw-USBL baseline)
         if self._dr is None:
             self._dr = [z[0], z[1]]
+        z, lin = f.resolve_fix(z, m, psi, y)
         std = max(cfg.usbl_std_floor_m, cfg.usbl_std_m if m.std_m is None else m.std_m)
         R = np.diag([std * std, std * std])
         if self.mode == "paper":
             self._paper_usbl.append((m.t, z, R))
             return
         self._close_piece()
-        self._mark(2, m.t, self.filter.update_usbl(m.t, z, R) is not None)
+        self._mark(2, m.t, f.update_usbl(m.t, z, R, lin) is not None)
 
     def _attitude_at(self, t: float) -> tuple[float, float, float]:
         """Attitude nearest before ``t`` from the ring (for eq. 15 of a late fix)."""
@@ -367,8 +366,8 @@ class Navigator:
         f = self.filter
         x, pp, pv = f.extrapolate(seg)
         enh = f.has_extras
-        if enh:  # δψ, its variance and k from the filter's float cache (set by extrapolate)
-            b, var_b, k = x[5], f._pl[5][5], x[6]  # type: ignore[index]
+        if enh:  # δψ at the current heading, its variance and k (cached by extrapolate)
+            b, var_b, k = f.output_extras(x)  # type: ignore[attr-defined]
         else:
             b, var_b, k = 0.0, self._var_yaw, None
         att = self.att

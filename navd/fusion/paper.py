@@ -29,6 +29,7 @@ import numpy as np
 from navd.fusion.config import FusionConfig
 from navd.fusion.ekf import UpdateResult, update
 from navd.fusion.models import Seg, new_segment, process_noise
+from navd.measurements import UsblFix
 
 H_USBL = np.hstack([np.eye(2), np.zeros((2, 3))])
 """``H(1)`` of eq. (16)/(21)."""
@@ -37,12 +38,14 @@ H_DVL = np.hstack([np.zeros((3, 2)), np.eye(3)])
 
 
 def _position_block(P: list[list[float]], m0: list[float], m1: list[float],
-                    ) -> tuple[float, float, float]:
+                    pb: list[float] | None = None) -> tuple[float, float, float]:
     """(var_n, var_e, cov_ne) of ``G P G^T`` with ``G = [[1, 0, m0], [0, 1, m1]]``.
 
-    Plain floats, for the columns 2-4 (u, v, w) and, if ``m0`` has them, 5 (δψ);
-    further columns must be zero in ``m0``/``m1`` (the DVL scale never moves the
-    position). Args: P (n, n) as lists, m0/m1 of length n-2.
+    Plain floats, for the columns 2-4 (u, v, w) and, with ``pb``, a heading
+    error δψ as the fourth entry of ``m0``/``m1``; ``pb`` is its covariance with
+    (n, e, u, v, w) and its variance (enhanced mode, ``heading`` H2). The DVL
+    scale never moves the position. Args: P (n, n) as lists, m0/m1 of length 3
+    (or 4 with ``pb``, length 6).
     """
     a0, a1, a2 = m0[0], m0[1], m0[2]
     b0, b1, b2 = m1[0], m1[1], m1[2]
@@ -58,15 +61,14 @@ def _position_block(P: list[list[float]], m0: list[float], m1: list[float],
     ee = P[1][1] + 2.0 * (b0 * p1[2] + b1 * p1[3] + b2 * p1[4]) + b0 * wb0 + b1 * wb1 + b2 * wb2
     ne = (P[0][1] + a0 * p1[2] + a1 * p1[3] + a2 * p1[4] + b0 * p0[2] + b1 * p0[3] + b2 * p0[4]
           + a0 * wb0 + a1 * wb1 + a2 * wb2)
-    if len(m0) > 3 and (m0[3] or m1[3]):
+    if pb is not None and (m0[3] or m1[3]):
         a3, b3 = m0[3], m1[3]
-        p5 = P[5]
-        # terms with the δψ column: 2 m3 (P[i][5] + m·P[V][5]) + m3² P55 (V = u, v, w)
-        sa = P[0][5] + a0 * p5[2] + a1 * p5[3] + a2 * p5[4]
-        sb = P[1][5] + b0 * p5[2] + b1 * p5[3] + b2 * p5[4]
-        nn += 2.0 * a3 * sa + a3 * a3 * p5[5]
-        ee += 2.0 * b3 * sb + b3 * b3 * p5[5]
-        ne += a3 * sb + b3 * sa + a3 * b3 * p5[5]
+        # terms with the δψ column: 2 m3 (P[i][δψ] + m·P[V][δψ]) + m3² Pδψδψ (V = u, v, w)
+        sa = pb[0] + a0 * pb[2] + a1 * pb[3] + a2 * pb[4]
+        sb = pb[1] + b0 * pb[2] + b1 * pb[3] + b2 * pb[4]
+        nn += 2.0 * a3 * sa + a3 * a3 * pb[5]
+        ee += 2.0 * b3 * sb + b3 * b3 * pb[5]
+        ne += a3 * sb + b3 * sa + a3 * b3 * pb[5]
     return nn, ee, ne
 
 
@@ -172,18 +174,31 @@ class PaperFilter:
         qv = self.cfg.q_velocity_m2_s3
         qp = self.cfg.q_position_m2_s * T + qv * T * T * T / 3.0
         qvT = qv * T
-        vnn, vee, vne = _position_block(pl, m0, m1)
+        vnn, vee, vne = self.position_var(pl, m0, m1)
         return (x, (vnn + qp, vee + qp, vne), (pl[2][2] + qvT, pl[3][3] + qvT, pl[4][4] + qvT))
+
+    def position_var(self, pl: list[list[float]], m0: list[float], m1: list[float],
+                     ) -> tuple[float, float, float]:
+        """Position block of ``Φ P Φ^T`` for ``extrapolate`` (``_position_block``)."""
+        return _position_block(pl, m0, m1)
+
+    def resolve_fix(self, z: tuple[float, float], m: UsblFix, psi: float, psi_c: float,
+                    ) -> tuple[tuple[float, float], object]:
+        """The fix to fuse and its heading dependence: as given (the paper's USBL is
+        at the surface, eq. 15-16); ``enhanced`` re-resolves reverse fixes."""
+        return z, None
 
     # ----------------------------------------------------------- measurement updates
 
-    def update_usbl(self, t: float, z: tuple[float, float], R: np.ndarray) -> UpdateResult | None:
+    def update_usbl(self, t: float, z: tuple[float, float], R: np.ndarray,
+                    lin: object = None) -> UpdateResult | None:
         """First sequential sub-update, eq. (22): the USBL position (eq. 15-16).
 
         Args:
             t: time of the fix (unused: applied now, as in the paper).
             z: ``P̃_USBL`` (north, east), m.
             R: ``R(1)``, shape (2, 2).
+            lin: unused (the enhanced mode's heading dependence of a reverse fix).
         """
         self.commit()
         res = update(self.x, self.P, np.asarray(z, dtype=float), R, H_USBL)
@@ -206,8 +221,9 @@ class PaperFilter:
 
     # ----------------------------------------------------------------- accessors
 
-    def heading_bias(self) -> tuple[float, float]:
-        """Heading bias estimate and its variance (rad, rad²): none in paper mode."""
+    def heading_bias(self, psi: float = 0.0) -> tuple[float, float]:
+        """Heading bias estimate at IMU heading ``psi`` and its variance (rad, rad²):
+        none in paper mode."""
         return 0.0, math.radians(self.cfg.imu_yaw_std_deg) ** 2
 
     def dvl_scale(self) -> float | None:

@@ -43,6 +43,8 @@ def test_relay_fix_time_and_position():
     assert isinstance(m, UsblFix)
     assert m.position_ned_m == pytest.approx((120.0, -50.0, 3.2))
     assert m.std_m == pytest.approx(1.7)
+    assert m.beacon_ned_m is None  # a relay fix needs no re-resolution
+    assert m.heading_used_rad is None
     travel = math.sqrt(130.0**2 + 2.7**2) / 1500.0  # from the station at 0.5 m
     assert m.t == pytest.approx(100.0 - NAVFIX_LEN * DAT_AIR_S_PER_BYTE - travel - 0.25)
     assert m.t_rx == 100.0
@@ -80,6 +82,10 @@ def test_reverse_fix_is_beacon_minus_relative():
     assert m.std_m == pytest.approx(math.hypot(0.1, 50.5 * math.radians(1.0)))
     assert m.t == 12.5
     assert m.range_m == pytest.approx(50.5)
+    # What the core needs to re-resolve it: the beacon and the ACOFIX header's yaw.
+    assert m.beacon_ned_m == beacon
+    assert m.heading_used_rad == pytest.approx(math.radians(10.0))
+
 
 
 def test_reverse_without_beacon_rejects_fixes():
