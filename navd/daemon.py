@@ -105,7 +105,8 @@ class Daemon:
         if d.dvl is not None:
             out.append(StreamInfo(1, "dvl", "waterlinked", f"tcp:{d.dvl.host}:{d.dvl.port}"))
         if d.usbl is not None:
-            extra: dict[str, Any] = {"mode": d.usbl.mode, "origin": list(self.origin)}
+            extra: dict[str, Any] = {"mode": d.usbl.mode, "origin": list(self.origin),
+                                     "beacon_id": d.usbl.beacon_id}
             if self._station_ned() is not None:
                 extra["station_ned"] = list(self._station_ned() or ())
             out.append(StreamInfo(2, "usbl", "seatrac", f"serial:{d.usbl.port}", extra))

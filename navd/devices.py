@@ -17,7 +17,6 @@ from collections.abc import Callable
 from typing import Any
 
 from drivers._core import FrameError
-from drivers.seatrac import DatReceive, NavQueryResp, PingResp, decode_navfix
 from drivers.seatrac import Decoder as SeatracDecoder
 from drivers.seatrac.session import HostSession, SessionConfig
 from drivers.seatrac.session import State as SeatracState
@@ -173,7 +172,7 @@ class UsblAdapter:
         self.mode = mode
         self.beacon_id = beacon_id
         self.decoder = SeatracDecoder()
-        self.source = SeatracSource(mode, station_ned, origin)
+        self.source = SeatracSource(mode, station_ned, origin, beacon_id)
         self.rejected: Counter[str] = Counter()
         self.frame_errors = 0
         self._cfg = SessionConfig(beacon_id=beacon_id, mode="ping", period_s=interval_s,
@@ -199,7 +198,7 @@ class UsblAdapter:
         def on_msg(msg: Any) -> None:
             if not self._listening():
                 out.extend(self.session.handle(msg, t_rx))
-            if self._foreign(msg):
+            if self.source.foreign(msg):
                 self.rejected["foreign"] += 1
                 return
             m = self.source.convert(msg, t_rx)
@@ -210,23 +209,6 @@ class UsblAdapter:
         _drain(self.decoder, on_msg)
         self.session.pop_fixes()
         return out, meas
-
-    def _foreign(self, msg: Any) -> bool:
-        """A fix that is not from our beacon (reverse) or station (relay).
-
-        Another beacon's ``PING_RESP``/``NAV_QUERY_RESP`` would be placed as if it
-        came from the surveyed one, and a DAT relayed from another source (or a
-        navfix naming one) is someone else's fix: tens to hundreds of metres off.
-        """
-        tp = type(msg)
-        if tp is PingResp or tp is NavQueryResp:
-            return int(msg.fix.src_id) != self.beacon_id
-        if tp is DatReceive and self.mode == "relay":
-            if int(msg.fix.src_id) != self.beacon_id:
-                return True
-            fix = decode_navfix(bytes(msg.packet_data))
-            return fix is not None and fix.source_id != self.beacon_id
-        return False
 
     def poll(self, now: float) -> list[bytes]:
         """Set-up retries, ping schedule and timeouts."""

@@ -12,6 +12,7 @@ code that ran at sea.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,6 +36,7 @@ from drivers.xsens.packets import (
 from drivers.xsens.timing import TICKS_PER_SECOND, TickUnwrapper
 from navd.fusion.frames import T_FLU_FRD, euler_enu_to_ned, euler_from_dcm, quat_to_dcm
 from navd.measurements import DepthSample, DvlVelocity, ImuSample, Measurement, UsblFix
+from navd.screening import screen
 
 Vec3 = tuple[float, float, float]
 _TWO_PI = 2.0 * math.pi
@@ -292,22 +294,46 @@ class SeatracSource:
     """
 
     def __init__(self, mode: str = "relay", station_ned: Vec3 | None = None,
-                 origin: Vec3 | None = None) -> None:
+                 origin: Vec3 | None = None, beacon_id: int | None = None) -> None:
         if mode not in ("relay", "reverse"):
             raise ValueError(f"USBL mode must be 'relay' or 'reverse', not {mode!r}")
         self.mode = mode
         self.station_ned = station_ned
         self.origin = origin
+        #: the beacon (reverse) or station (relay) whose fixes are ours; None = any
+        self.beacon_id = beacon_id
         self.clock = ClockOffsetFilter()
         self.rejected = 0
         self._last_fix_t = -math.inf
         self._last_key: tuple[int, int] | None = None
+
+    def foreign(self, msg: Any) -> bool:
+        """A fix that is not from our beacon (reverse) or station (relay).
+
+        Another beacon's ``PING_RESP``/``NAV_QUERY_RESP`` would be placed as if it
+        came from the surveyed one, and a DAT relayed from another source (or a
+        navfix naming one) is someone else's fix: tens to hundreds of metres off.
+        """
+        if self.beacon_id is None:
+            return False
+        tp = type(msg)
+        if tp is PingResp or tp is NavQueryResp:
+            return int(msg.fix.src_id) != self.beacon_id
+        if tp is DatReceive and self.mode == "relay":
+            if int(msg.fix.src_id) != self.beacon_id:
+                return True
+            fix = decode_navfix(bytes(msg.packet_data))
+            return fix is not None and fix.source_id != self.beacon_id
+        return False
 
     def convert(self, msg: Any, t_rx: float) -> Measurement | None:
         """One decoded message -> ``UsblFix``, ``DepthSample`` or None."""
         tp = type(msg)
         if tp is Status:
             return self._depth(msg, t_rx)
+        if self.beacon_id is not None and self.foreign(msg):
+            self.rejected += 1
+            return None
         if self.mode == "relay":
             return self._relay(msg, t_rx) if tp is DatReceive else None
         if tp is PingResp or tp is NavQueryResp:
@@ -392,6 +418,8 @@ class StreamStats:
     measurements: int = 0
     decode_errors: int = 0
     errors_by_kind: dict[str, int] = field(default_factory=dict)
+    #: measurements ``navd.screening`` refused (non-finite values), by reason
+    screened_out: Counter[str] = field(default_factory=Counter)
 
 
 class _Stream:
@@ -423,10 +451,11 @@ class Sources:
     """
 
     def __init__(self, usbl_mode: str = "relay", station_ned: Vec3 | None = None,
-                 origin: Vec3 | None = None) -> None:
+                 origin: Vec3 | None = None, beacon_id: int | None = None) -> None:
         self.usbl_mode = usbl_mode
         self.station_ned = station_ned
         self.origin = origin
+        self.beacon_id = beacon_id
         self._streams: dict[str, _Stream] = {}
 
     def add_stream(self, name: str, protocol: str) -> None:
@@ -442,7 +471,7 @@ class Sources:
             decoder, source = DvlDecoder(), DvlSource()
         elif protocol == "seatrac":
             decoder = SeatracDecoder()
-            source = SeatracSource(self.usbl_mode, self.station_ned, self.origin)
+            source = SeatracSource(self.usbl_mode, self.station_ned, self.origin, self.beacon_id)
         else:
             raise ValueError(f"stream {name!r}: unknown protocol {protocol!r}")
         self._streams[name] = _Stream(decoder, source, protocol)
@@ -476,7 +505,8 @@ class Sources:
         while ev is not None:
             if type(ev) is FrameError:
                 st.error(ev)
-            elif (m := convert(ev, t_rx)) is not None:
+            elif (m := convert(ev, t_rx)) is not None and (
+                    m := screen(m, st.stats.screened_out)) is not None:
                 out.append(m)
             ev = nxt()
         st.stats.measurements += len(out)

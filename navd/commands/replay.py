@@ -123,6 +123,7 @@ class Setup:
     usbl_mode: str
     station_ned: Vec3 | None
     station_geodetic: Vec3 | None
+    beacon_id: int | None
     origin_cli: Vec3 | None
     origin_scenario: Vec3 | None
     origin_config: Vec3 | None
@@ -166,6 +167,19 @@ def _usbl(args: argparse.Namespace, cfg: Any, scen: dict[str, Any], header: dict
     return mode, None, None
 
 
+def _beacon_id(cfg: Any, scen: dict[str, Any], streams: dict[int, Any]) -> int | None:
+    """Whose USBL fixes are ours: config, then the recorded stream, then the scenario."""
+    if cfg is not None and cfg.devices.usbl is not None:
+        return int(cfg.devices.usbl.beacon_id)
+    extra = next((i.extra for i in streams.values() if i.protocol == "seatrac"), {})
+    if isinstance(extra.get("beacon_id"), int):
+        return int(extra["beacon_id"])
+    st = scen.get("station")
+    if isinstance(st, dict) and isinstance(st.get("beacon_id"), int):
+        return int(st["beacon_id"])
+    return None
+
+
 def make_setup(args: argparse.Namespace) -> Setup:
     """Resolve config file, scenario beside the log and options into a ``Setup``."""
     scen = _read_scenario(args.log)
@@ -189,6 +203,7 @@ def make_setup(args: argparse.Namespace) -> Setup:
     if cfg is not None:
         o_cfg = (cfg.origin.lat_deg, cfg.origin.lon_deg, cfg.origin.height_m)
     return Setup(mode, rate, _fusion_config(cfg, scen), usbl_mode, station_ned, station_geo,
+                 _beacon_id(cfg, scen, streams),
                  _parse_origin(args.origin) if args.origin else None,
                  _origin_of(scen.get("origin")), o_cfg)
 
@@ -288,7 +303,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output_rate < 0:
         raise UsageError(f"--output-rate: expected >= 0 Hz, got {args.output_rate}")
     every = 1 if args.output_rate == 0 else max(1, round(setup.rate_hz / args.output_rate))
-    sources = Sources(setup.usbl_mode, setup.station_ned)
+    sources = Sources(setup.usbl_mode, setup.station_ned, beacon_id=setup.beacon_id)
     with contextlib.ExitStack() as stack:
         try:
             fh = sys.stdout if out_path == "-" else stack.enter_context(
