@@ -64,7 +64,16 @@ class FusionConfig:
         gate_probability: enhanced: χ² gate probability for USBL and DVL innovations.
         gate_reacquire_count: enhanced: after this many consecutive rejected USBL
             fixes the position covariance is inflated by the innovation so the
-            next fix is taken (a drifted filter is not locked out forever).
+            next fix is taken (a drifted filter is not locked out forever), provided
+            those rejected fixes agree with each other (a real jump, not a burst of
+            multipath outliers in random directions).
+        init_consensus_count: enhanced: the position is initialised only when this
+            many buffered USBL fixes, carried forward with the dead reckoning,
+            agree within the χ² gate of their ``std_m``; until then the solution
+            has no position (NaN). Fixes that disagree with the consensus are
+            rejected.
+        init_consensus_window: enhanced: most USBL fixes kept while waiting for a
+            consensus (the oldest is dropped, as rejected, beyond it).
         timeout_imu_s: no IMU sample for this long sets IMU_TIMEOUT (s).
         timeout_dvl_s: no accepted DVL velocity for this long sets DVL_TIMEOUT (s).
         timeout_usbl_s: no accepted USBL fix for this long sets USBL_TIMEOUT (s).
@@ -102,6 +111,8 @@ class FusionConfig:
     q_dvl_scale_1_s: float = 1.0e-9
     gate_probability: float = 0.999
     gate_reacquire_count: int = 5
+    init_consensus_count: int = 3
+    init_consensus_window: int = 8
     timeout_imu_s: float = 0.5
     timeout_dvl_s: float = 3.0
     timeout_usbl_s: float = 15.0
@@ -117,6 +128,8 @@ class FusionConfig:
             raise ValueError("tau_s and history_s must be >= 0")
         if self.gate_reacquire_count < 1:
             raise ValueError("gate_reacquire_count must be >= 1")
+        if not 1 <= self.init_consensus_count <= self.init_consensus_window:
+            raise ValueError("need 1 <= init_consensus_count <= init_consensus_window")
         for name in ("dvl_std_m_s", "usbl_std_m", "usbl_std_floor_m", "init_position_std_m",
                      "init_velocity_std_m_s"):
             if getattr(self, name) <= 0.0:

@@ -34,7 +34,17 @@ keeps a late fix at ~10 µs per later update instead of a full re-run). A fix or
 whose NIS exceeds the χ² gate is counted and not fused; after
 ``gate_reacquire_count`` consecutive USBL rejections the position covariance is
 inflated by the innovation and the fix taken, so a filter that has drifted
-recovers instead of rejecting every fix thereafter.
+recovers instead of rejecting every fix thereafter, but only if those rejected
+fixes agree with each other (their innovations are one offset: a real jump),
+never on a burst of multipath outliers scattered around the truth.
+
+Start-up (``_startup``): the position is not taken from the first fix, which may
+be an outlier accepted under the large prior. Fixes are buffered as offsets
+``z - p̂(t)`` from the dead-reckoned position at their time (an offset does not
+change as the dead reckoning carries on), and the position is initialised when
+``init_consensus_count`` of them agree (``history.consensus``): at their
+information-weighted mean, with its covariance, so the very next fix is gated.
+Until then ``initialised`` is False and the navigator reports no position.
 """
 
 from __future__ import annotations
@@ -56,8 +66,8 @@ from navd.fusion.heading import (
     segment_basis,
     usbl_bias_rows,
 )
-from navd.fusion.history import RollbackHistory
-from navd.fusion.models import Seg, process_noise
+from navd.fusion.history import RollbackHistory, agree, consensus, position_at
+from navd.fusion.models import Seg, new_segment, process_noise
 from navd.fusion.paper import PaperFilter, _position_block
 from navd.measurements import UsblFix
 
@@ -109,6 +119,12 @@ class EnhancedFilter(RollbackHistory, PaperFilter):
         self.beta_frozen = False
         """Reverse fixes seen: β are consider states from then on (``_apply``)."""
         self._var_b = float(self.P[IB, IB] + self.P[IB + 2, IB + 2] + self.P[IB + 4, IB + 4])
+        self.initialised = False
+        """A position consensus was reached (before it, positions are meaningless)."""
+        self._boot: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._rej: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self.marks: list[tuple[float, bool]] = []
+        """USBL fixes decided since the navigator last looked: (t, fused)."""
 
     # ------------------------------------------------------------------ time update
 
@@ -222,16 +238,33 @@ class EnhancedFilter(RollbackHistory, PaperFilter):
 
     def _gated(self, kind: str, x: np.ndarray, P: np.ndarray, z: np.ndarray, R: np.ndarray,
                lin: UsblLin | None = None) -> tuple[UpdateResult, tuple] | None:
-        """A gated update with re-acquisition after ``gate_reacquire_count`` rejections."""
+        """A gated update with re-acquisition after ``gate_reacquire_count`` rejections.
+
+        A USBL re-acquisition also needs the rejected fixes' innovations (the
+        latest ``gate_reacquire_count``) to agree with each other: a jump of the
+        truth away from the estimate moves them all alike, multipath does not.
+        """
         out = self._apply(kind, x, P, z, R, None, lin)
         n_rej = self.usbl_rejects if kind == "u" else self.dvl_rejects
+        n = self.cfg.gate_reacquire_count
         if out is None:
             n_rej += 1
-            if n_rej >= self.cfg.gate_reacquire_count:
+            ok = n_rej >= n
+            if kind == "u":
+                rej = self._rej
+                rej.append((self.t_end, z - x[0:2], R))
+                del rej[:-n]
+                ok = ok and len(rej) == n and all(
+                    agree(a, b, self.gate2, self.cfg.q_position_m2_s)
+                    for i, a in enumerate(rej) for b in rej[i + 1:])
+            if ok:
                 out = self._apply(kind, x, P, z, R, self._inflation(kind, x, z), lin)
                 n_rej = 0
+                self._rej = []
         else:
             n_rej = 0
+            if kind == "u":
+                self._rej = []
         if kind == "u":
             self.usbl_rejects = n_rej
         else:
@@ -285,9 +318,66 @@ class EnhancedFilter(RollbackHistory, PaperFilter):
         a re-resolved reverse fix's dependence on β (``heading`` H3-H4).
         """
         zz = np.asarray(z, dtype=float)
+        if not self.initialised:
+            self._startup(t, zz, R)
+            return None
+        live = t >= self.t_end - LATE_TOLERANCE_S
+        res = self._live("u", t, zz, R, lin) if live else self._late(t, zz, R, lin)
+        self.marks.append((t, res is not None))
+        return res
+
+    def _startup(self, t: float, z: np.ndarray, R: np.ndarray) -> None:
+        """Buffer a fix as an offset from the dead reckoning; initialise on consensus.
+
+        The offset ``z - p̂(t)`` uses the committed position at ``t`` (a live fix
+        commits and logs itself as a gated-out update; a late one is interpolated
+        between the logged updates, or dropped as rejected if older than them).
+        On consensus (``history.consensus``) the position becomes ``p̂ + d̄`` with
+        covariance ``cov(d̄)`` and no correlation with the other states, in the
+        committed state and in every logged posterior alike (a constant shift
+        of the position is exact for the dead reckoning), so later late fixes
+        roll back onto initialised states. Fixes outside the consensus, or
+        pushed out of the ``init_consensus_window``, are rejected.
+        """
+        cfg = self.cfg
         if t >= self.t_end - LATE_TOLERANCE_S:
-            return self._live("u", t, zz, R, lin)
-        return self._late(t, zz, R, lin)
+            Phi = self.commit()
+            p = self.x[0:2].copy()
+            self.log.append(["u", t, None, Phi, self.x, self.P])
+            self._trim(t)
+        else:
+            now = np.asarray(self.extrapolate(new_segment())[0])
+            p = position_at(self.log, self.base, t, (self.t_end, now))
+            if p is None:
+                self.marks.append((t, False))
+                return
+        boot = self._boot
+        boot.append((t, z - p, R))
+        if len(boot) > cfg.init_consensus_window:
+            self.marks.append((boot.pop(0)[0], False))
+        found = consensus(boot, self.gate2, cfg.q_position_m2_s, cfg.init_consensus_count)
+        if found is None:
+            return
+        members, d, cov = found
+        self.marks += [(f[0], i in members) for i, f in enumerate(boot)]
+        self._boot = []
+        self.initialised = True
+
+        def shift(x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            x = x.copy()
+            x[0:2] += d
+            P = P.copy()
+            P[0:2, :] = 0.0
+            P[:, 0:2] = 0.0
+            P[0:2, 0:2] = cov
+            return x, P
+
+        self.x, self.P = shift(self.x, self.P)
+        self._pl = None
+        self.base = (self.base[0], *shift(self.base[1], self.base[2]))
+        for ev in self.log:
+            if ev[0] != "p":
+                ev[4], ev[5] = shift(ev[4], ev[5])
 
     # ----------------------------------------------------------------- accessors
 

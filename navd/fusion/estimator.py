@@ -9,7 +9,9 @@ bit-identical outputs.
 IMU samples only move the attitude (device orientation, else eq. 1-2) and the
 open motion segment (``models``); the filter itself is touched at DVL and USBL
 updates. ``paper`` mode applies the updates of an epoch at the step time, USBL
-first then DVL (eq. 20-23); ``enhanced`` mode applies each at its own time.
+first then DVL (eq. 20-23); ``enhanced`` mode applies each at its own time, and
+reports no position (NaN; USBL ``waiting``, no DEAD_RECKONING) until its
+start-up consensus of USBL fixes (``enhanced``).
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ class Navigator:
         self.config = cfg = config
         self.mode = mode
         self.frame = LocalFrame(*origin)
+        if mode == "enhanced":  # anchor the fast lat/lon at the origin, not at the first
+            self.frame.to_latlon_fast(0.0, 0.0)  # (output-rate dependent) valid position
         self.filter: PaperFilter = EnhancedFilter(cfg) if mode == "enhanced" else PaperFilter(cfg)
         self.att = AttitudeFilter(cfg.tau_s, cfg.gravity_m_s2,
                                   math.radians(cfg.mag_declination_deg))
@@ -274,7 +278,11 @@ class Navigator:
             self._paper_usbl.append((m.t, z, R))
             return
         self._close_piece()
-        self._mark(2, m.t, f.update_usbl(m.t, z, R, lin) is not None)
+        f.update_usbl(m.t, z, R, lin)
+        marks = f.marks  # type: ignore[attr-defined]  # (t, fused); none while buffering
+        for tm, ok in marks:
+            self._mark(2, tm, ok)
+        marks.clear()
 
     def _attitude_at(self, t: float) -> tuple[float, float, float]:
         """Attitude nearest before ``t`` from the ring (for eq. 15 of a late fix)."""
@@ -344,7 +352,8 @@ class Navigator:
         f |= NavFlags.DVL_TIMEOUT if s_dvl == "timeout" else (
             NavFlags.DVL_AIDING if self._last[1] > -math.inf else NavFlags.NONE)
         if s_usbl == "timeout" or self._last[2] == -math.inf:
-            f |= NavFlags.DEAD_RECKONING
+            if getattr(self.filter, "initialised", True):  # no DR claim without a position
+                f |= NavFlags.DEAD_RECKONING
             if s_usbl == "timeout":
                 f |= NavFlags.USBL_TIMEOUT
         else:
@@ -379,7 +388,10 @@ class Navigator:
             cb, sb = f.cb, f.sb  # type: ignore[attr-defined]
             vn, ve = cb * vn + sb * ve, cb * ve - sb * vn
         n, e = x[0], x[1]
-        lat, lon = self.frame.to_latlon_fast(n, e, self._depth)
+        if getattr(f, "initialised", True):
+            lat, lon = self.frame.to_latlon_fast(n, e, self._depth)
+        else:  # enhanced, before the start-up consensus: no position (NaN, never anchored)
+            n = e = lat = lon = math.nan
         dr = self._dr
         if dr is None:
             drn = dre = math.nan

@@ -11,6 +11,7 @@ later updates with their stored Φ and gains (``_late``).
 
 from __future__ import annotations
 
+import itertools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -147,3 +148,56 @@ class RollbackHistory:
         self.log = new_log + tail
         self._trim(t)
         return res
+
+
+# ------------------------------------------------------------------ start-up consensus
+
+def agree(a: tuple[float, np.ndarray, np.ndarray], b: tuple[float, np.ndarray, np.ndarray],
+          gate: float, q_m2_s: float) -> bool:
+    """Whether two position offsets ``(t, d, R)`` agree: ``Δd^T S^-1 Δd <= gate`` with
+    ``S = R_a + R_b + q |t_a - t_b| I`` (their noises and the dead-reckoning drift
+    between them)."""
+    dd = a[1] - b[1]
+    S = a[2] + b[2] + np.eye(2) * (q_m2_s * abs(a[0] - b[0]))
+    return float(dd @ np.linalg.solve(S, dd)) <= gate
+
+
+def consensus(fixes: list[tuple[float, np.ndarray, np.ndarray]], gate: float, q_m2_s: float,
+              n_min: int) -> tuple[list[int], np.ndarray, np.ndarray] | None:
+    """The largest set of mutually agreeing offsets ``(t, d, R)``, if it has ``n_min``.
+
+    Each fix in turn is a candidate centre; its set is the fixes that agree with it
+    (``agree``) and with every other member. The set's information-weighted mean
+    ``d̄ = (Σ R^-1)^-1 Σ R^-1 d`` and its covariance ``(Σ R^-1)^-1`` are returned
+    with the members' indices; ties go to the earlier candidate (deterministic).
+    """
+    best: list[int] = []
+    for i, fi in enumerate(fixes):
+        members = [i]
+        for j, fj in enumerate(fixes):
+            if j != i and agree(fi, fj, gate, q_m2_s) and all(
+                    agree(fixes[k], fj, gate, q_m2_s) for k in members[1:]):
+                members.append(j)
+        if len(members) > len(best):
+            best = sorted(members)
+    if len(best) < n_min:
+        return None
+    info = sum(np.linalg.inv(fixes[i][2]) for i in best)
+    cov = np.linalg.inv(info)
+    mean = cov @ sum(np.linalg.solve(fixes[i][2], fixes[i][1]) for i in best)
+    return best, mean, cov
+
+
+def position_at(log: list, base: tuple[float, np.ndarray, np.ndarray], t: float,
+                now: tuple[float, np.ndarray]) -> np.ndarray | None:
+    """Position at ``t`` interpolated between the logged updates, the base and
+    ``now`` (time, state), or None if ``t`` is outside them. Updates are 8 Hz or
+    denser (DVL), so the linear interpolation is far inside a USBL fix's noise."""
+    pts = [(base[0], base[1])] if base[0] > -np.inf else []
+    pts += [(ev[1], ev[4]) for ev in log if ev[0] != "p"]
+    pts.append(now)
+    for (t0, x0), (t1, x1) in itertools.pairwise(pts):
+        if t0 <= t <= t1:
+            f = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
+            return x0[0:2] + f * (x1[0:2] - x0[0:2])
+    return None

@@ -61,12 +61,14 @@ def test_only_measurements_received_by_t_are_used() -> None:
 
 
 def test_sensor_states_and_flags() -> None:
-    cfg = FusionConfig()
+    # one fix initialises here (the consensus start-up has its own tests: test_startup.py)
+    cfg = FusionConfig(init_consensus_count=1)
     nav = Navigator(cfg, "enhanced", (10.0, 20.0, 0.0))
     s = nav.step(0.0)
     assert {k: v.state for k, v in s.sensors.items()} == dict.fromkeys(
         ("imu", "dvl", "usbl", "depth"), "waiting")
-    assert s.flags & NavFlags.DEAD_RECKONING
+    assert not s.flags & NavFlags.DEAD_RECKONING  # no position yet: nothing to dead-reckon
+    assert math.isnan(s.north_m)
     nav.add(ImuSample(0.0, 0.01, (0.0, 0.0, 0.0), roll_rad=0.0, pitch_rad=0.0, yaw_rad=1.0))
     nav.add(DvlVelocity(0.0, 0.02, (1.0, 0.0, 0.0), valid=False))
     nav.add(DepthSample(0.0, 0.03, 2.0))
