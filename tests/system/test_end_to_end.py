@@ -81,7 +81,8 @@ def test_gga_positions_near_truth(relay_run: tuple[BenchRun, Any]) -> None:
 
 def test_position_error_is_bounded(relay_run: tuple[BenchRun, Any]) -> None:
     a = relay_run[0].report["accuracy"]
-    assert a["n_epochs"] > 0.8 * RUN_S * 50
+    # enhanced mode has no position until three USBL fixes agree (~5 s into a relay run)
+    assert a["n_epochs"] > 0.4 * RUN_S * 50
     assert a["mean_position_error_m"] < 3.0
     assert a["max_position_error_m"] < 10.0
     assert a["mean_velocity_error_mps"] < 0.2
@@ -131,7 +132,11 @@ def test_recorded_log_replays(relay_run: tuple[BenchRun, Any], tmp_path: Path) -
     assert len(rows) > 0.8 * RUN_S * 10  # at least the NAV file's default 10 rows/s
     col = header.index("north_m")
     north = np.array([float(r[col]) if r[col] else math.nan for r in rows])
-    assert np.isfinite(north).mean() > 0.8  # the replayed filter navigates
+    ok = np.isfinite(north)
+    first = int(np.argmax(ok))
+    assert ok.any()
+    assert first < 0.6 * len(rows)  # a position once three fixes agree...
+    assert ok[first:].all()  # ...and the replayed filter keeps navigating
 
 
 @pytest.mark.skipif(not HAVE_GPSD, reason="gpsd/gpspipe not installed")
@@ -188,5 +193,7 @@ def test_replay_reproduces_the_live_solution(relay_run: tuple[BenchRun, Any],
                     diffs += 1
                     first = first if first is not None else (round(t - live.t[0], 3), d)
                 break
-    assert matched > 0.9 * len(live.t), (matched, len(live.t))  # every epoch the log covers
+    valid = sum(math.isfinite(v[0]) for v in live.values)
+    assert valid > 0.4 * len(live.t)
+    assert matched > 0.9 * valid, (matched, valid)  # every epoch the log covers
     assert diffs == 0, f"{diffs} of {matched} epochs differ (worst {worst:.4f} m, first {first})"
