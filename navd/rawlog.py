@@ -179,60 +179,59 @@ class RawLogReader:
         del buf[:cut]
         return True
 
-    def _parse(self, buf: bytearray, mv: memoryview, pos: int) -> tuple[int, Record | None]:
-        """Try a record at ``pos`` (MAGIC there): (end, record), (0, None) = need more
-        bytes, (-1, None) = not a record."""
-        size = len(buf)
-        if size - pos < _REC.size:
-            return 0, None
-        _, kind, stream, flags, t_ns, length, hcrc = _REC.unpack_from(buf, pos)
-        kind_e = _KINDS.get(kind)
-        if (kind_e is None or length > MAX_PAYLOAD
-                or zlib.crc32(mv[pos + 2 : pos + _REC.size - 2]) & 0xFFFF != hcrc):
-            return -1, None
-        body = pos + _REC.size
-        end = body + length + _CRC.size
-        if size < end:
-            return 0, None
-        if zlib.crc32(mv[pos + 2 : end - _CRC.size]) & 0xFFFFFFFF != _CRC.unpack_from(
-                buf, end - _CRC.size)[0]:
-            return -1, None
-        return end, Record(kind_e, stream, t_ns, bytes(mv[body : end - _CRC.size]), flags)
-
     def _records(self, eof: bool) -> Iterator[Record]:
+        """Every record in the buffer (the hot loop of every replay: kept flat)."""
         buf = self._buf
         mv = memoryview(buf)
         pos = 0
         stats = self.stats
-        parse = self._parse
+        size = len(buf)
+        hsize, csize = _REC.size, _CRC.size
+        unpack_head, unpack_crc, crc32 = _REC.unpack_from, _CRC.unpack_from, zlib.crc32
+        kinds = _KINDS
+        stream_kind = RecordKind.STREAM
         try:
             while True:
                 if buf[pos : pos + 2] != MAGIC:
                     start = buf.find(MAGIC, pos)
                     if start < 0:
                         keep = 0 if eof or buf[-1:] != MAGIC[:1] else 1
-                        stats.bytes_skipped += len(buf) - keep - pos
-                        pos = len(buf) - keep
+                        stats.bytes_skipped += size - keep - pos
+                        pos = size - keep
                         return
                     stats.bytes_skipped += start - pos
                     pos = start
-                end, rec = parse(buf, mv, pos)
-                if rec is None:
-                    if end == 0 and not eof:
+                need = size - pos < hsize  # True: wait for more bytes
+                bad = False
+                if not need:
+                    _, kind, stream, flags, t_ns, length, hcrc = unpack_head(buf, pos)
+                    kind_e = kinds.get(kind)
+                    # HCRC rejects a false MAGIC at once, whatever LEN it claims
+                    bad = (kind_e is None or length > MAX_PAYLOAD
+                           or crc32(mv[pos + 2 : pos + hsize - 2]) & 0xFFFF != hcrc)
+                    if not bad:
+                        end = pos + hsize + length + csize
+                        need = size < end
+                        if not need:
+                            bad = crc32(mv[pos + 2 : end - csize]) & 0xFFFFFFFF != unpack_crc(
+                                buf, end - csize)[0]
+                if need and not bad:
+                    if not eof:
                         return  # wait for the rest of this record
-                    if end == 0:  # at the end of input: a torn record, or a damaged one
-                        nxt = buf.find(MAGIC, pos + 1)
-                        if nxt < 0:
-                            stats.truncated_tail_bytes += len(buf) - pos
-                            pos = len(buf)
-                            return
+                    if buf.find(MAGIC, pos + 1) < 0:  # at the end: a torn record
+                        stats.truncated_tail_bytes += size - pos
+                        pos = size
+                        return
+                    bad = True  # a damaged header claiming more than there is
+                if bad:
                     stats.corrupt_records += 1
                     stats.bytes_skipped += 1
                     pos += 1
                     continue
+                rec = Record(kind_e, stream, t_ns, bytes(mv[pos + hsize : end - csize]), flags)
                 pos = end
                 stats.records += 1
-                if rec.kind is RecordKind.STREAM:
+                if kind_e is stream_kind:
                     self._declare(rec)
                 yield rec
         finally:
