@@ -19,7 +19,10 @@ from navd.errors import NavdError
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     """The parser, with every available sub-command registered."""
-    parser = argparse.ArgumentParser(prog="navd", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="navd", description="IMU/DVL/USBL integrated navigation for small AUVs.",
+        epilog="Exit codes: 0 ok, 1 failure, 2 usage or configuration error, 3 device error, "
+               "70 internal error, 130 interrupted.")
     parser.add_argument("--version", action="version", version=f"navd {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     modules: dict[str, object] = {}
