@@ -18,11 +18,11 @@ object (resync to the next ``{`` that is not nested, §11).
 from __future__ import annotations
 
 import json
-from collections import deque
 from typing import Final
 
-from drivers._core import DecodeStats, FrameError, ReceiveBuffer
+from drivers._core import FrameError, ReceiveBuffer
 from drivers.waterlinked._json_fields import Invalid, from_object, to_object
+from drivers.waterlinked._lines import LineDecoder
 from drivers.waterlinked.messages import Command, Message
 
 #: Longest JSON line accepted, bytes. Real reports are 0.6-1 kB (MRDVL, §1).
@@ -51,7 +51,7 @@ def _next_start(text: str, pos: int) -> int:
         pos = i + 1
 
 
-class Decoder:
+class Decoder(LineDecoder):
     """Bytes from a DVL (or a host) on the TCP JSON transport -> messages.
 
     ``receive_data(b"")`` marks EOF. ``next_event()`` returns a :class:`Message`,
@@ -60,37 +60,12 @@ class Decoder:
     """
 
     def __init__(self, max_line: int = MAX_LINE) -> None:
-        self.stats = DecodeStats()
+        super().__init__()
         self._max = max_line
         self._buf = ReceiveBuffer(max_line + _PULL + 1)  # never reached: see _pull
-        self._pending: deque[memoryview] = deque()
-        self._out: deque[Message | FrameError] = deque()
         self._scan = 0  # bytes of _buf already known to hold no newline
         self._tail_tried = -1  # buffer length at the last failed tail attempt
         self._skipping = 0  # >0: inside an oversize line, bytes dropped so far
-        self._eof = False
-
-    def receive_data(self, data: bytes) -> None:
-        """Buffer ``data``; ``b""`` marks end of stream."""
-        if not data:
-            self._eof = True
-            return
-        if self._eof:
-            raise RuntimeError("receive_data() after EOF")
-        self.stats.bytes_in += len(data)
-        self._pending.append(memoryview(bytes(data)))
-
-    def next_event(self) -> Message | FrameError | None:
-        """The next message or frame error, or ``None`` when more data is needed."""
-        while not self._out:
-            if not self._step():
-                return None
-        ev = self._out.popleft()
-        if isinstance(ev, FrameError):
-            self.stats.record_error(ev)
-        else:
-            self.stats.messages += 1
-        return ev
 
     # ------------------------------------------------------------------ framing
 

@@ -20,12 +20,12 @@ starts ``w[rc]`` but has an unknown tag is kept as :class:`UnknownLine` (PYDVL's
 from __future__ import annotations
 
 import re
-from collections import deque
 from typing import Final
 
-from drivers._core import DecodeStats, FrameError, ReceiveBuffer
+from drivers._core import FrameError, ReceiveBuffer
 from drivers._core.crc import crc8_07
 from drivers.waterlinked import _serial_fields as sf
+from drivers.waterlinked._lines import LineDecoder
 from drivers.waterlinked.messages import Message
 
 #: Longest serial line accepted, bytes (the longest documented line, wrz, is ~90).
@@ -44,40 +44,15 @@ def add_crc(body: str) -> bytes:
     return raw + b"*%02x\n" % crc8_07(raw)
 
 
-class SerialDecoder:
+class SerialDecoder(LineDecoder):
     """Serial lines from a DVL (``wr*``) or a host (``wc*``) -> messages."""
 
     def __init__(self, max_line: int = MAX_SERIAL_LINE, require_crc: bool = False) -> None:
-        self.stats = DecodeStats()
+        super().__init__()
         self._max = max_line
         self._require_crc = require_crc
         self._buf = ReceiveBuffer(2 * max_line + 2)  # never reached: we pull max_line at a time
-        self._pending: deque[memoryview] = deque()
-        self._out: deque[Message | FrameError] = deque()
         self._skipping = 0
-        self._eof = False
-
-    def receive_data(self, data: bytes) -> None:
-        """Buffer ``data``; ``b""`` marks end of stream."""
-        if not data:
-            self._eof = True
-            return
-        if self._eof:
-            raise RuntimeError("receive_data() after EOF")
-        self.stats.bytes_in += len(data)
-        self._pending.append(memoryview(bytes(data)))
-
-    def next_event(self) -> Message | FrameError | None:
-        """The next message or frame error, or ``None`` when more data is needed."""
-        while not self._out:
-            if not self._step():
-                return None
-        ev = self._out.popleft()
-        if isinstance(ev, FrameError):
-            self.stats.record_error(ev)
-        else:
-            self.stats.messages += 1
-        return ev
 
     def _step(self) -> bool:
         buf = self._buf
