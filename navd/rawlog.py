@@ -29,7 +29,7 @@ from __future__ import annotations
 import json
 import struct
 import zlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any, BinaryIO, Final, NamedTuple
@@ -258,14 +258,23 @@ class RawLogReader:
             self.stats.corrupt_records += 1
 
 
+def iter_records(fh: BinaryIO, reader: RawLogReader,
+                 progress: Callable[[int], None] | None = None,
+                 chunk: int = 1 << 20) -> Iterator[Record]:
+    """Stream a log's records (bounded memory), the ones ``close`` recovers included,
+    reporting bytes read to ``progress``."""
+    while data := fh.read(chunk):
+        yield from reader.feed(data)
+        if progress is not None:
+            progress(len(data))
+    yield from reader.close()
+
+
 def read_file(path: str, chunk: int = 1 << 20) -> tuple[list[Record], RawLogReader]:
     """Read a whole log file; returns its records and the reader (streams, stats)."""
     reader = RawLogReader()
-    records: list[Record] = []
     with open(path, "rb") as fh:
-        while data := fh.read(chunk):
-            records.extend(reader.feed(data))
-    records.extend(reader.close())
+        records = list(iter_records(fh, reader, chunk=chunk))
     return records, reader
 
 

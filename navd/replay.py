@@ -17,9 +17,9 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Any, BinaryIO
+from typing import Any
 
-from navd.rawlog import FLAG_TX, RawLogReader, Record, RecordKind
+from navd.rawlog import FLAG_TX, RawLogReader, Record, RecordKind, iter_records
 from navd.replay_pipeline import Pipeline, Predecoded
 from navd.sources import Sources
 
@@ -129,16 +129,6 @@ class ReplayStats:
 
 NavigatorFactory = Callable[[RawLogReader], Any]
 """Builds the navigator once the log's header and stream declarations are known."""
-
-
-def iter_records(fh: BinaryIO, reader: RawLogReader,
-                 progress: Callable[[int], None] | None = None) -> Iterator[Record]:
-    """Stream a log's records (bounded memory), reporting bytes read to ``progress``."""
-    while data := fh.read(CHUNK):
-        yield from reader.feed(data)
-        if progress is not None:
-            progress(len(data))
-    yield from reader.close()
 
 
 def run_loop(records: Iterator[Record], reader: RawLogReader, sources: Sources,

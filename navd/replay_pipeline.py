@@ -25,7 +25,7 @@ from collections.abc import Callable, Iterator
 from typing import Any, NamedTuple
 
 from navd.measurements import ImuSample
-from navd.rawlog import FLAG_TX, RawLogReader, RecordKind
+from navd.rawlog import FLAG_TX, RawLogReader, RecordKind, iter_records
 from navd.sources import Sources
 
 CHUNK = 1 << 20
@@ -109,14 +109,6 @@ def _unpack_imu(state: tuple[bytes, bytes, bytes, bytes]) -> Iterator[tuple[int,
         yield t, ms
 
 
-def _read_all(fh: Any, reader: RawLogReader, read: list[int]) -> Iterator[Any]:
-    """Every record of the file, the ones ``close`` recovers included."""
-    while data := fh.read(CHUNK):
-        read[0] += len(data)
-        yield from reader.feed(data)
-    yield from reader.close()
-
-
 def _worker(path: str, conn: Any) -> None:
     """Child: read ``path``, decode the Xsens streams, send batches of records."""
     try:
@@ -130,7 +122,8 @@ def _worker(path: str, conn: Any) -> None:
         sent_header = False
         read = [0]
         with open(path, "rb") as fh:
-            for rec in _read_all(fh, reader, read):
+            for rec in iter_records(fh, reader,
+                                    lambda n: read.__setitem__(0, read[0] + n), CHUNK):
                 nbytes, read[0] = nbytes + read[0], 0
                 if not sent_header:
                     conn.send_bytes(pickle.dumps(("header", reader.header), 5))
@@ -158,7 +151,8 @@ def _worker(path: str, conn: Any) -> None:
                 if len(batch) >= BATCH:
                     conn.send_bytes(pickle.dumps(("batch", nbytes, batch, imu.state()), 5))
                     batch, nbytes, imu = [], 0, _ImuPacker()
-        conn.send_bytes(pickle.dumps(("batch", nbytes, batch, imu.state()), 5))
+        # the last chunk's size is reported after its records: count it here
+        conn.send_bytes(pickle.dumps(("batch", nbytes + read[0], batch, imu.state()), 5))
         conn.send_bytes(pickle.dumps(("end", reader.header, reader.stats, sources.streams), 5))
     except Exception as exc:  # reported to the parent, which raises it
         conn.send_bytes(pickle.dumps(("error", f"{type(exc).__name__}: {exc}"), 5))
