@@ -107,8 +107,9 @@ class Daemon:
         if d.usbl is not None:
             extra: dict[str, Any] = {"mode": d.usbl.mode, "origin": list(self.origin),
                                      "beacon_id": d.usbl.beacon_id}
-            if self._station_ned() is not None:
-                extra["station_ned"] = list(self._station_ned() or ())
+            station = self._station_ned()
+            if station is not None:
+                extra["station_ned"] = list(station)
             out.append(StreamInfo(2, "usbl", "seatrac", f"serial:{d.usbl.port}", extra))
         return out
 
