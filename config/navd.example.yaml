@@ -43,6 +43,7 @@ origin:                         # origin of the local NED frame
 
 loop:
   rate_hz: 50
+  batch_serial_reads: true      # read IMU and USBL once per tick (fewer wake-ups); the DVL on arrival
 
 fusion:
   mode: enhanced                # 'paper' (the published filter) or 'enhanced'
@@ -51,6 +52,8 @@ fusion:
   lever_arm_dvl_m: [0.0, 0.0, -0.05]   # IMU to DVL, body FRD (m)
   lever_arm_usbl_m: [0.5, 0.0, 0.05]   # IMU to USBL head, body FRD (m)
   usbl_std_m: 2.0                      # USBL 1-sigma when a fix gives none (m)
+  # usbl_station_ned_m: [120.0, -40.0, 0.5]  # 'relay': the surface station, local NED (m);
+  #                                    # fixes then weighted as range/cross-range ellipses
   timeout_usbl_s: 15.0                 # no USBL fix for this long: USBL_TIMEOUT
 
 outputs:

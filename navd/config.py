@@ -139,9 +139,16 @@ class Origin:
 
 @dataclass(frozen=True, slots=True)
 class LoopConfig:
-    """The fixed-rate fusion loop."""
+    """The fixed-rate fusion loop.
+
+    ``batch_serial_reads``: read the serial devices (IMU, USBL) once per tick
+    instead of on every chunk (``navd.io.links.ReadGate``): far fewer wake-ups,
+    up to one period of extra latency for those two. The DVL is always read on
+    arrival.
+    """
 
     rate_hz: float = _num(50.0, 1.0, 1000.0)
+    batch_serial_reads: bool = True
 
 
 NmeaSentence = Literal["GGA", "RMC", "VTG", "HDT", "GST", "ZDA"]

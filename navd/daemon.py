@@ -32,7 +32,7 @@ from navd.devices import DvlAdapter, ImuAdapter, UsblAdapter, frame_errors, reje
 from navd.fusion.config import FusionConfig
 from navd.fusion.estimator import Navigator
 from navd.geodesy import LocalFrame
-from navd.io.links import Backoff, serial_opener, tcp_opener
+from navd.io.links import Backoff, ReadGate, serial_opener, tcp_opener
 from navd.io.runner import DeviceRunner, MeasurementQueue
 from navd.rawlog import StreamInfo
 from navd.sinks.base import build_sinks
@@ -66,6 +66,7 @@ class Daemon:
         fusion = cfg.fusion if isinstance(cfg.fusion, FusionConfig) else FusionConfig()
         self.navigator = Navigator(fusion, cfg.fusion_mode, self.origin)
         self.queue = MeasurementQueue()
+        self.read_gate = ReadGate() if cfg.loop.batch_serial_reads else None
         self.runners: dict[str, DeviceRunner] = {}
         self.recorder: Any = None
         self.notifier = Notifier()
@@ -133,7 +134,7 @@ class Daemon:
                 on_measurement=lambda m, n=name: self._last_rx.__setitem__(n, m.t_rx),
                 idle_timeout_s=idle_timeout_s)
 
-        add(ImuAdapter(d.imu.rates), serial_opener(d.imu.port, d.imu.baudrate))
+        add(ImuAdapter(d.imu.rates), serial_opener(d.imu.port, d.imu.baudrate, self.read_gate))
         if d.dvl is not None:
             wanted = {k: getattr(d.dvl, k) for k in (
                 "speed_of_sound", "range_mode", "mounting_rotation_offset", "acoustic_enabled",
@@ -143,7 +144,7 @@ class Daemon:
         if d.usbl is not None:
             u = d.usbl
             add(UsblAdapter(u.mode, u.beacon_id, u.interval_s, u.timeout_s, self._station_ned(),
-                            self.origin), serial_opener(u.port, u.baudrate))
+                            self.origin), serial_opener(u.port, u.baudrate, self.read_gate))
 
     # ----------------------------------------------------------------- running
 
@@ -236,7 +237,7 @@ class Daemon:
             self.recorder.note({"event": "loop", "t0_ns": int(t0 * 1e9),
                                 "rate_hz": self.cfg.loop.rate_hz})
         k = 0
-        nav, queue, sinks = self.navigator, self.queue, self.sinks
+        nav, queue, sinks, gate = self.navigator, self.queue, self.sinks, self.read_gate
         while True:
             k += 1
             t_k = t0 + k * period
@@ -267,6 +268,8 @@ class Daemon:
                 self.loop_errors += 1
                 if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
                     log.error("loop_error", error=repr(exc), count=self.loop_errors)
+            if gate is not None:
+                gate.release()  # the serial devices' bytes since the last tick: read now
             self.notifier.ping_if_due()
             if t_k >= self._next_health:
                 self._next_health = t_k + HEALTH_EVERY_S

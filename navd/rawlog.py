@@ -190,6 +190,7 @@ class RawLogReader:
         unpack_head, unpack_crc, crc32 = _REC.unpack_from, _CRC.unpack_from, zlib.crc32
         kinds = _KINDS
         stream_kind = RecordKind.STREAM
+        new = tuple.__new__  # Record without its Python-level __new__
         try:
             while True:
                 if buf[pos : pos + 2] != MAGIC:
@@ -228,7 +229,8 @@ class RawLogReader:
                     stats.bytes_skipped += 1
                     pos += 1
                     continue
-                rec = Record(kind_e, stream, t_ns, bytes(mv[pos + hsize : end - csize]), flags)
+                rec = new(Record, (kind_e, stream, t_ns, bytes(mv[pos + hsize : end - csize]),
+                                   flags))
                 pos = end
                 stats.records += 1
                 if kind_e is stream_kind:

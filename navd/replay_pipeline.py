@@ -34,6 +34,7 @@ BATCH = 4096
 CHILD_PROTOCOLS = frozenset({"xsens", "waterlinked"})
 _NAN = math.nan
 _HAS_ACC, _HAS_MAG, _HAS_RPY = 1, 2, 4
+_HAS_ALL = _HAS_ACC | _HAS_MAG | _HAS_RPY
 
 
 class Predecoded(NamedTuple):
@@ -60,6 +61,11 @@ class _ImuPacker:
         self.count.append(len(ms))
         vals, flags = self.values, self.flags
         for m in ms:
+            t, t_rx, g, a, b, r, p, y = m
+            if a is not None and b is not None and r is not None:  # the usual sample
+                vals.extend((t, t_rx, *g, *a, *b, r, p, y))
+                flags.append(_HAS_ALL)
+                continue
             f = 0
             vals.append(m.t)
             vals.append(m.t_rx)
@@ -94,16 +100,24 @@ def _unpack_imu(state: tuple[bytes, bytes, bytes, bytes]) -> Iterator[tuple[int,
     values.frombytes(state[3])
     v = values.tolist()
     j = k = 0
+    new, cls = tuple.__new__, ImuSample  # without the Python-level __new__ (hot path)
     for t, n in zip(t_ns, count, strict=True):
         ms = []
         for _ in range(n):
             f = flags[j]
-            ms.append(ImuSample(v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
-                                (v[k + 5], v[k + 6], v[k + 7]) if f & _HAS_ACC else None,
-                                (v[k + 8], v[k + 9], v[k + 10]) if f & _HAS_MAG else None,
-                                v[k + 11] if f & _HAS_RPY else None,
-                                v[k + 12] if f & _HAS_RPY else None,
-                                v[k + 13] if f & _HAS_RPY else None))
+            if f == _HAS_ALL:
+                ms.append(new(cls, (v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
+                                    (v[k + 5], v[k + 6], v[k + 7]),
+                                    (v[k + 8], v[k + 9], v[k + 10]),
+                                    v[k + 11], v[k + 12], v[k + 13])))
+            else:
+                ms.append(new(cls, (
+                    v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
+                    (v[k + 5], v[k + 6], v[k + 7]) if f & _HAS_ACC else None,
+                    (v[k + 8], v[k + 9], v[k + 10]) if f & _HAS_MAG else None,
+                    v[k + 11] if f & _HAS_RPY else None,
+                    v[k + 12] if f & _HAS_RPY else None,
+                    v[k + 13] if f & _HAS_RPY else None)))
             j += 1
             k += 14
         yield t, ms
@@ -179,6 +193,7 @@ class Pipeline:
         reader = self.reader
         declare = reader._declare  # the same stream bookkeeping as an in-process read
         data_kind = RecordKind.DATA
+        new = tuple.__new__  # the NamedTuple without its Python-level __new__ (hot path)
         try:
             while True:
                 try:
@@ -194,7 +209,7 @@ class Pipeline:
                     for rec in msg[2]:
                         if type(rec) is int:  # a packed IMU record of stream ``rec``
                             t_ns, ms = next(imu)
-                            yield Predecoded(data_kind, rec, t_ns, ms, 0)
+                            yield new(Predecoded, (data_kind, rec, t_ns, ms, 0))
                             continue
                         if rec.kind is RecordKind.STREAM:
                             declare(rec)

@@ -115,6 +115,9 @@ STATUS_GROUPS: tuple[tuple[StatusOutput, str, type[Record]], ...] = (
     (StatusOutput.AHRS_COMP_DATA, "ahrs_comp", AhrsComp),
 )
 _GROUP_BITS = 0x3F
+#: the same as plain ints for the decode path (an IntFlag ``&`` is a Python call)
+_READ_GROUPS: tuple[tuple[int, type[Record]], ...] = tuple(
+    (int(bit), rec) for bit, _, rec in STATUS_GROUPS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,7 +144,7 @@ class Status(Message):
     def read(cls, r: Reader) -> Self:
         """Header then the groups the output byte selects."""
         out, ts = r.take(cls._HEAD)
-        groups: list[Any] = [rec.read(r) if out & bit else None for bit, _, rec in STATUS_GROUPS]
+        groups: list[Any] = [rec.read(r) if out & bit else None for bit, rec in _READ_GROUPS]
         return cls(out, ts, *groups)
 
     def pack(self) -> bytes:

@@ -147,12 +147,24 @@ COMMAND: Final[Spec] = {
 _SKIP: Final = frozenset({"type"})
 
 
+_REQUIRED: dict[int, tuple[Spec, frozenset[str]]] = {}
+
+
+def _required(spec: Spec) -> frozenset[str]:
+    """The attributes ``spec`` requires (cached per spec table)."""
+    hit = _REQUIRED.get(id(spec))
+    if hit is None or hit[0] is not spec:
+        hit = _REQUIRED[id(spec)] = (spec, frozenset(a for a, _, req in spec.values() if req))
+    return hit[1]
+
+
 def build(cls: type[Any], spec: Spec, obj: dict[str, Any], **fixed: Any) -> Any:
     """Construct ``cls`` from ``obj`` using ``spec``; unknown keys go to ``extra``."""
     kw: dict[str, Any] = {}
     extra: dict[str, Any] = {}
+    get = spec.get
     for key, value in obj.items():
-        entry = spec.get(key)
+        entry = get(key)
         if entry is None:
             if key not in _SKIP:
                 extra[key] = value
@@ -161,13 +173,14 @@ def build(cls: type[Any], spec: Spec, obj: dict[str, Any], **fixed: Any) -> Any:
         if value is None and not required:
             continue
         kw[attr] = conv(value)
-    for key, (attr, _, required) in spec.items():
-        if required and attr not in kw:
-            # json_v1 reports may lack velocity_valid: treat as not valid (§7 gating)
-            if attr == "velocity_valid":
+    missing = _required(spec).difference(kw)
+    if missing:
+        for key, (attr, _, required) in spec.items():
+            if required and attr in missing:
+                # json_v1 reports may lack velocity_valid: treat as not valid (§7 gating)
+                if attr != "velocity_valid":
+                    raise Invalid(f"missing required key {key!r}")
                 kw[attr] = False
-                continue
-            raise Invalid(f"missing required key {key!r}")
     if "error_message" in kw and kw["error_message"] is None:
         kw["error_message"] = ""
     return cls(**kw, extra=extra, **fixed)

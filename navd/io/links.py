@@ -4,6 +4,16 @@ A link is opened by an ``Opener`` coroutine and then delivers every chunk it
 reads to ``on_data(t_rx, data)`` with ``t_rx`` taken from the injected clock at
 the moment the event loop hands the bytes over (the earliest point Python can
 see them). ``closed`` resolves when the connection is lost.
+
+A link opened with a ``ReadGate`` is read at most once per gate release: after
+each chunk its transport stops reading until the fusion loop's next tick
+releases the gate, and what arrived meanwhile (two 100 Hz IMU frames per 50 Hz
+tick) is read in one go right after that tick. Every read then follows a wake-up
+the process makes anyway, so a 100 Hz device costs no wake-ups of its own (on a
+virtual machine one sleep-and-wake costs about 0.1 ms of CPU, more than decoding
+a frame). The price is up to one loop period of extra latency, which is why the
+daemon gates the IMU and the USBL (timed by their device clocks or slow) and
+never the DVL (whose report-to-output latency is a target).
 """
 
 from __future__ import annotations
@@ -20,12 +30,38 @@ from navd.clock import Clock
 OnData = Callable[[float, bytes], None]
 
 
+class ReadGate:
+    """Transports that stopped reading until the next ``release`` (see the module doc)."""
+
+    __slots__ = ("_held", "holds")
+
+    def __init__(self) -> None:
+        self._held: list[asyncio.ReadTransport] = []
+        self.holds = 0  #: reads deferred to a release, in all
+
+    def hold(self, transport: asyncio.ReadTransport) -> None:
+        """Stop ``transport`` reading until the next ``release``."""
+        if transport.is_closing() or transport in self._held:
+            return
+        transport.pause_reading()
+        self._held.append(transport)
+        self.holds += 1
+
+    def release(self) -> None:
+        """Let every held transport read again (what is waiting is read at once)."""
+        held, self._held = self._held, []
+        for transport in held:
+            if not transport.is_closing():
+                transport.resume_reading()
+
+
 class _LinkProtocol(asyncio.Protocol):
     """Forwards chunks with their arrival time; resolves ``closed`` on loss."""
 
-    def __init__(self, clock: Clock, on_data: OnData) -> None:
+    def __init__(self, clock: Clock, on_data: OnData, gate: ReadGate | None = None) -> None:
         self._clock = clock
         self._on_data = on_data
+        self._gate = gate
         self.closed: asyncio.Future[Exception | None] = asyncio.get_running_loop().create_future()
         self.transport: asyncio.BaseTransport | None = None
 
@@ -34,6 +70,8 @@ class _LinkProtocol(asyncio.Protocol):
 
     def data_received(self, data: bytes) -> None:
         self._on_data(self._clock.now(), data)
+        if self._gate is not None and self.transport is not None:
+            self._gate.hold(self.transport)  # type: ignore[arg-type]
 
     def eof_received(self) -> bool | None:
         return False  # close the transport
@@ -76,8 +114,9 @@ class Link:
 Opener = Callable[[Clock, OnData], Awaitable[Link]]
 
 
-def serial_opener(port: str, baudrate: int) -> Opener:
-    """An opener for a serial port (a real tty or a pty), raw 8N1."""
+def serial_opener(port: str, baudrate: int, gate: ReadGate | None = None) -> Opener:
+    """An opener for a serial port (a real tty or a pty), raw 8N1, read through
+    ``gate`` if given."""
 
     async def open_serial(clock: Clock, on_data: OnData) -> Link:
         import serial
@@ -88,7 +127,7 @@ def serial_opener(port: str, baudrate: int) -> Opener:
             raise FileNotFoundError(errno.ENOENT, "no such serial device", port)
         try:
             transport, protocol = await serial_asyncio_fast.create_serial_connection(
-                loop, lambda: _LinkProtocol(clock, on_data), port, baudrate=baudrate,
+                loop, lambda: _LinkProtocol(clock, on_data, gate), port, baudrate=baudrate,
                 bytesize=8, parity="N", stopbits=1, exclusive=True)
         except serial.SerialException as exc:
             raise OSError(errno.EIO, str(exc), port) from exc
