@@ -2,7 +2,10 @@
 
 For each scenario and seed: ``navd simulate``, ``navd replay`` in both modes,
 ``navd evaluate --json``; then one Markdown table (solution, DVL-only dead
-reckoning and raw USBL baselines) and the enhanced-mode targets checked.
+reckoning and raw USBL baselines) and the enhanced-mode targets checked. The
+error figures cover the epochs with a position; the time to the first position
+and the position coverage say how much of the run that is (``enhanced`` reports
+none until its start-up consensus and alignment).
 
     .venv/bin/python tools/trials.py [--scenarios rectangle lawnmower] [--seeds 1 2 3]
         [--dir /tmp/navd-trials] [--set KEY=VALUE ...] [--json]
@@ -12,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import hashlib
 import io
 import json
 import sys
@@ -33,7 +37,10 @@ def _evaluate(nav: Path, truth: Path) -> dict:
 def run_one(scenario: str, seed: int, root: Path, sets: list[str]) -> dict:
     """Simulate, replay both modes, evaluate; cached per scenario/seed/settings."""
     tag = "-".join(s.replace("=", "_").replace(".", "_") for s in sets)
-    out = root / f"{scenario}-s{seed}{'-' + tag if tag else ''}"
+    name = f"{Path(scenario).name}-s{seed}{'-' + tag if tag else ''}"
+    if len(name.encode()) > 200:  # a file name has at most 255 bytes: shorten, keep it unique
+        name = f"{name[:150]}-{hashlib.sha1(name.encode()).hexdigest()[:12]}"
+    out = root / name
     log = out / "raw.navdlog"
     if not log.is_file():
         argv = ["simulate", "--scenario", scenario, "--seed", str(seed), "--out", str(out),
@@ -55,18 +62,26 @@ ROWS = (("mean position error (m)", "mean_position_error_m"),
         ("max position error (m)", "max_position_error_m"),
         ("mean velocity error (m/s)", "mean_velocity_error_mps"),
         ("mean yaw error (deg)", "mean_yaw_error_deg"),
-        ("end-point deviation (m)", "final_position_error_m"))
+        ("end-point deviation (m)", "final_position_error_m"),
+        ("time to first position (s)", "first_position_s"),
+        ("position coverage (%)", "position_coverage"))
 
 
 def _fmt(x: float | None, key: str) -> str:
     if x is None:
         return "-"
+    if key == "position_coverage":
+        return f"{100 * x:.2f}"
+    if key == "first_position_s":
+        return f"{x:.1f}"
     return f"{x:.3f}" if "velocity" in key else f"{x:.2f}"
 
 
 def _pick(run: dict, column: str, key: str) -> float | None:
     if column in ("paper", "enhanced"):
         return run[column].get(key)
+    if key in ("first_position_s", "position_coverage"):
+        return None  # solutions only
     return run["paper"]["baselines"][column].get(key)
 
 
@@ -100,11 +115,15 @@ def checks(results: dict[str, list[dict]]) -> list[str]:
                   e["max_position_error_m"] <= 0.6 * p["max_position_error_m"],
                   e["mean_yaw_error_deg"] <= 0.5]
             ratio = e["mean_position_error_m"] / p["mean_position_error_m"]
+            first = _fmt(e.get("first_position_s"), "first_position_s")
+            cover = _fmt(e.get("position_coverage"), "position_coverage")
             out.append(
                 f"{sc} run {i + 1}: mean enh/paper {ratio:.2f}, "
                 f"enh/USBL {e['mean_position_error_m'] / usbl:.2f}, max enh/paper "
                 f"{e['max_position_error_m'] / p['max_position_error_m']:.2f}, yaw "
-                f"{e['mean_yaw_error_deg']:.2f} deg -> {'PASS' if all(ok) else 'FAIL'}")
+                f"{e['mean_yaw_error_deg']:.2f} deg, first position {first} s "
+                f"(coverage {cover} %) -> "
+                f"{'PASS' if all(ok) else 'FAIL'}")
     return out
 
 

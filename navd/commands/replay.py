@@ -13,8 +13,9 @@ stream's ``mode``/``station_ned``/``origin``), ``scenario.yaml`` beside the
 log (``navd simulate`` writes one), the defaults (enhanced, 50 Hz, relay).
 The origin is the exception: ``--origin``, then the log, then
 ``scenario.yaml``, then ``--config`` (a config's origin is that of the vehicle
-now, the log's that of the run). Without ``--config``, the lever arms of a
-``scenario.yaml`` are used.
+now, the log's that of the run). Without ``--config``, the lever arms and USBL
+station of a ``scenario.yaml`` are used (the station as the fusion core's
+``usbl_station_ned_m``).
 """
 
 from __future__ import annotations
@@ -130,7 +131,8 @@ class Setup:
 
 
 def _fusion_config(cfg: Any, scen: dict[str, Any]) -> Any:
-    """``FusionConfig`` from the config file, else defaults with the scenario's lever arms."""
+    """``FusionConfig`` from the config file, else defaults with the scenario's lever arms
+    and USBL station."""
     from navd.fusion.config import FusionConfig
 
     if cfg is not None:
@@ -141,6 +143,10 @@ def _fusion_config(cfg: Any, scen: dict[str, Any]) -> Any:
         fusion = dataclasses.replace(
             fusion, lever_arm_dvl_m=tuple(arms.get("dvl_m", fusion.lever_arm_dvl_m)),
             lever_arm_usbl_m=tuple(arms.get("usbl_m", fusion.lever_arm_usbl_m)))
+    st = scen.get("station")
+    if isinstance(st, dict):  # ... and its USBL station (relay: the centre of the fixes' ellipses)
+        fusion = dataclasses.replace(fusion, usbl_station_ned_m=tuple(
+            float(st.get(k, 0.0)) for k in ("north_m", "east_m", "down_m")))
     return fusion
 
 

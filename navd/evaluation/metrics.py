@@ -177,7 +177,18 @@ def yaw_errors(track: TruthTrack, t: np.ndarray, yaw_deg: np.ndarray
 
 @dataclass(frozen=True, slots=True)
 class SolutionMetrics:
-    """Table 4's figures for the navigation solution."""
+    """Table 4's figures for the navigation solution, and how much of the run has one.
+
+    The position figures cover only the epochs that report a position; a solution
+    that reports none while it starts up (``enhanced``: consensus and alignment)
+    is judged by ``first_position_s`` and ``position_coverage`` as well:
+
+    Attributes:
+        first_position_s: time from the first epoch (inside the truth's span) to the
+            first one with a position (s); NaN if there is none.
+        position_coverage: fraction of the epochs (inside the truth's span) with a
+            position, 0..1.
+    """
 
     position: PositionMetrics
     mean_velocity_error_mps: float
@@ -185,6 +196,8 @@ class SolutionMetrics:
     mean_yaw_error_deg: float
     max_yaw_error_deg: float
     duration_s: float
+    first_position_s: float = math.nan
+    position_coverage: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """Flat dict: position fields, velocity and yaw fields."""
@@ -193,7 +206,22 @@ class SolutionMetrics:
                 "max_velocity_error_mps": self.max_velocity_error_mps,
                 "mean_yaw_error_deg": self.mean_yaw_error_deg,
                 "max_yaw_error_deg": self.max_yaw_error_deg,
-                "duration_s": self.duration_s}
+                "duration_s": self.duration_s,
+                "first_position_s": self.first_position_s,
+                "position_coverage": self.position_coverage}
+
+
+def position_availability(track: TruthTrack, t: np.ndarray, north: np.ndarray,
+                          east: np.ndarray) -> tuple[float, float]:
+    """(time from the first epoch to the first with a position (s), fraction of epochs
+    with a position), over the epochs inside the truth's span; (NaN, NaN) if none is."""
+    inside = track.covers(t)
+    ti = t[inside]
+    if not ti.size:
+        return math.nan, math.nan
+    has = np.isfinite(north[inside]) & np.isfinite(east[inside])
+    first = float(ti[int(np.argmax(has))] - ti[0]) if has.any() else math.nan
+    return first, float(np.count_nonzero(has)) / ti.size
 
 
 def solution_metrics(track: TruthTrack, nav: Table) -> SolutionMetrics:
@@ -204,5 +232,6 @@ def solution_metrics(track: TruthTrack, nav: Table) -> SolutionMetrics:
     _, yerr = yaw_errors(track, t, nav["yaw_deg"])
     inside = t[track.covers(t)]
     duration = float(inside[-1] - inside[0]) if inside.size else math.nan
+    first, coverage = position_availability(track, t, nav["north_m"], nav["east_m"])
     return SolutionMetrics(pos, _mean(verr), _max(verr), _mean(np.abs(yerr)),
-                           _max(np.abs(yerr)), duration)
+                           _max(np.abs(yerr)), duration, first, coverage)

@@ -50,6 +50,8 @@ class Evaluation:
              _f(100 * d.final_error_ratio, 3), _f(100 * u.final_error_ratio, 3)),
             ("mean velocity error (m/s)", _f(self.solution.mean_velocity_error_mps, 4), "-", "-"),
             ("mean yaw error (deg)", _f(self.solution.mean_yaw_error_deg, 3), "-", "-"),
+            ("time to first position (s)", _f(self.solution.first_position_s, 1), "-", "-"),
+            ("position coverage (%)", _f(100 * self.solution.position_coverage, 2), "-", "-"),
         ]
         head = ("", "solution", "DVL-only DR", "raw USBL")
         w0 = max(len(r[0]) for r in rows)

@@ -40,6 +40,17 @@ class FusionConfig:
         usbl_std_m: horizontal USBL noise (m) when a fix reports no ``std_m``
             (SeaTrac X110: ~1° of a 100 m slant range ≈ 1.7 m, plus range noise).
         usbl_std_floor_m: lower bound on a fix's reported ``std_m`` (m).
+        usbl_station_ned_m: enhanced, relay USBL: local NED (m) of the surface
+            station that makes the fixes, or None if unknown. A USBL measures a
+            range (Table 3: ±0.1 m) and two angles (~±1°), so a fix's error is an
+            ellipse: small along the line from the station (the one a reverse fix
+            names, ``UsblFix.beacon_ned_m``, or this one), ``std_m`` (the angles
+            times the range) across it (``models.usbl_noise``). With neither, the
+            fix's noise is the circle of ``std_m``.
+        usbl_range_std_m: enhanced: 1-sigma of a fix along the line from the station
+            (m): the USBL's range error (Table 3: ±0.1 m).
+        usbl_range_scale_std: enhanced: relative range error, from the sound speed the
+            USBL assumes (a sound speed known to ~3 m/s of 1500: 0.2 %).
         init_position_std_m: initial position 1-sigma before the first fix (m).
         init_velocity_std_m_s: initial body-velocity 1-sigma (m/s).
         init_heading_bias_std_deg: enhanced: initial heading-bias 1-sigma (deg).
@@ -74,6 +85,14 @@ class FusionConfig:
             rejected.
         init_consensus_window: enhanced: most USBL fixes kept while waiting for a
             consensus (the oldest is dropped, as rejected, beyond it).
+        init_align_std_m: enhanced: after the consensus, the position is still not
+            reported (NaN, flag ALIGNING) until its horizontal 1-sigma (the major
+            semi-axis of the error ellipse) is below this (m), or
+            ``init_align_max_s`` has passed, as an INS reports no position before it
+            has aligned. Three fixes of a far station can agree and still be several
+            metres off across the line of sight; more fixes shrink that.
+        init_align_max_s: enhanced: longest alignment after the consensus (s); the
+            position is reported after it whatever its 1-sigma.
         timeout_imu_s: no IMU sample for this long sets IMU_TIMEOUT (s).
         timeout_dvl_s: no accepted DVL velocity for this long sets DVL_TIMEOUT (s).
         timeout_usbl_s: no accepted USBL fix for this long sets USBL_TIMEOUT (s).
@@ -100,6 +119,9 @@ class FusionConfig:
     dvl_std_m_s: float = 0.02
     usbl_std_m: float = 2.0
     usbl_std_floor_m: float = 0.3
+    usbl_station_ned_m: Vec3 | None = None
+    usbl_range_std_m: float = 0.1
+    usbl_range_scale_std: float = 0.002
     init_position_std_m: float = 100.0
     init_velocity_std_m_s: float = 1.0
     init_heading_bias_std_deg: float = 5.0
@@ -113,6 +135,8 @@ class FusionConfig:
     gate_reacquire_count: int = 5
     init_consensus_count: int = 3
     init_consensus_window: int = 8
+    init_align_std_m: float = 1.0
+    init_align_max_s: float = 30.0
     timeout_imu_s: float = 0.5
     timeout_dvl_s: float = 3.0
     timeout_usbl_s: float = 15.0
@@ -124,13 +148,15 @@ class FusionConfig:
         """Reject values the filters cannot use."""
         if not 0.0 < self.gate_probability < 1.0:
             raise ValueError("gate_probability must be in (0, 1)")
-        if self.tau_s < 0.0 or self.history_s < 0.0:
-            raise ValueError("tau_s and history_s must be >= 0")
+        if self.tau_s < 0.0 or self.history_s < 0.0 or self.init_align_max_s < 0.0:
+            raise ValueError("tau_s, history_s and init_align_max_s must be >= 0")
+        if self.usbl_range_scale_std < 0.0:
+            raise ValueError("usbl_range_scale_std must be >= 0")
         if self.gate_reacquire_count < 1:
             raise ValueError("gate_reacquire_count must be >= 1")
         if not 1 <= self.init_consensus_count <= self.init_consensus_window:
             raise ValueError("need 1 <= init_consensus_count <= init_consensus_window")
         for name in ("dvl_std_m_s", "usbl_std_m", "usbl_std_floor_m", "init_position_std_m",
-                     "init_velocity_std_m_s"):
+                     "init_velocity_std_m_s", "usbl_range_std_m", "init_align_std_m"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name} must be > 0")

@@ -44,7 +44,15 @@ be an outlier accepted under the large prior. Fixes are buffered as offsets
 change as the dead reckoning carries on), and the position is initialised when
 ``init_consensus_count`` of them agree (``history.consensus``): at their
 information-weighted mean, with its covariance, so the very next fix is gated.
-Until then ``initialised`` is False and the navigator reports no position.
+Until then ``initialised`` is False and the navigator reports no position; nor
+does it after the consensus until the filter has aligned (``aligned_at``): three
+agreeing fixes of a far station are still metres off across the line of sight,
+and the position is reported only once its 1-sigma is below
+``init_align_std_m``, or after ``init_align_max_s`` at most.
+
+USBL noise (``models.usbl_noise``, in the navigator): with the station known
+(a reverse fix's beacon, or ``usbl_station_ned_m`` for relay fixes) a fix's R
+is the range/cross-range ellipse about it rather than the circle of ``std_m``.
 """
 
 from __future__ import annotations
@@ -121,6 +129,9 @@ class EnhancedFilter(RollbackHistory, PaperFilter):
         self._var_b = float(self.P[IB, IB] + self.P[IB + 2, IB + 2] + self.P[IB + 4, IB + 4])
         self.initialised = False
         """A position consensus was reached (before it, positions are meaningless)."""
+        self.aligned = False
+        """The alignment after the consensus is over: the position may be reported."""
+        self._t_init: float | None = None
         self._boot: list[tuple[float, np.ndarray, np.ndarray]] = []
         self._rej: list[tuple[float, np.ndarray, np.ndarray]] = []
         self.marks: list[tuple[float, bool]] = []
@@ -378,6 +389,26 @@ class EnhancedFilter(RollbackHistory, PaperFilter):
         for ev in self.log:
             if ev[0] != "p":
                 ev[4], ev[5] = shift(ev[4], ev[5])
+
+    def aligned_at(self, t: float) -> bool:
+        """Whether the start-up is over at step time ``t``: the consensus was reached
+        and then either the position's horizontal 1-sigma (the major semi-axis of its
+        error ellipse, committed covariance) came below ``init_align_std_m`` or
+        ``init_align_max_s`` passed since the first step that saw the consensus.
+
+        The navigator asks at every step until it is True (latched), so the answer
+        depends only on the measurements and the step times (deterministic).
+        """
+        if self.aligned or not self.initialised:
+            return self.aligned
+        cfg = self.cfg
+        if self._t_init is None:
+            self._t_init = t
+        a, b, c = float(self.P[0, 0]), float(self.P[1, 1]), float(self.P[0, 1])
+        major = 0.5 * (a + b) + math.sqrt(0.25 * (a - b) ** 2 + c * c)
+        if major <= cfg.init_align_std_m ** 2 or t - self._t_init >= cfg.init_align_max_s:
+            self.aligned = True
+        return self.aligned
 
     # ----------------------------------------------------------------- accessors
 

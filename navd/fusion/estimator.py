@@ -10,8 +10,9 @@ IMU samples only move the attitude (device orientation, else eq. 1-2) and the
 open motion segment (``models``); the filter itself is touched at DVL and USBL
 updates. ``paper`` mode applies the updates of an epoch at the step time, USBL
 first then DVL (eq. 20-23); ``enhanced`` mode applies each at its own time, and
-reports no position (NaN; USBL ``waiting``, no DEAD_RECKONING) until its
-start-up consensus of USBL fixes (``enhanced``).
+reports no position (NaN; flag ALIGNING, no DEAD_RECKONING) until its start-up
+consensus of USBL fixes and then its alignment: the position's 1-sigma below
+``init_align_std_m`` or ``init_align_max_s`` after the consensus (``enhanced``).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from navd.fusion.attitude import AttitudeFilter
 from navd.fusion.config import FusionConfig
 from navd.fusion.enhanced import EnhancedFilter
 from navd.fusion.frames import TWO_PI, dcm_body_to_ned_f
-from navd.fusion.models import Seg, dvl_correct, new_segment, usbl_correct
+from navd.fusion.models import Seg, dvl_correct, new_segment, usbl_correct, usbl_noise
 from navd.fusion.paper import PaperFilter
 from navd.fusion.solution import NavFlags, NavSolution, SensorTable, make_solution
 from navd.geodesy import LocalFrame
@@ -91,6 +92,8 @@ class Navigator:
                         cfg.timeout_depth_s)
         self._eye3 = np.eye(3)
         self._var_yaw = math.radians(cfg.imu_yaw_std_deg) ** 2
+        self._reporting = mode == "paper"
+        """A position is reported (enhanced: after the start-up consensus and alignment)."""
         self._R_dvl = self._eye3 * cfg.dvl_std_m_s ** 2
 
     # ------------------------------------------------------------------ input
@@ -149,6 +152,8 @@ class Navigator:
                 raise TypeError(f"not a measurement: {tp.__name__}")
         if last is not None:
             self._apply_imu(last, n_imu)
+        if not self._reporting and self.filter.aligned_at(t):  # type: ignore[attr-defined]
+            self._reporting = self._dirty = True
         self._extend(t)
         if t - self._t_piece >= PIECE_S:
             self._close_piece()
@@ -273,10 +278,15 @@ class Navigator:
             self._dr = [z[0], z[1]]
         z, lin = f.resolve_fix(z, m, psi, y)
         std = max(cfg.usbl_std_floor_m, cfg.usbl_std_m if m.std_m is None else m.std_m)
-        R = np.diag([std * std, std * std])
         if self.mode == "paper":
-            self._paper_usbl.append((m.t, z, R))
+            self._paper_usbl.append((m.t, z, np.diag([std * std, std * std])))
             return
+        station = m.beacon_ned_m if m.beacon_ned_m is not None else cfg.usbl_station_ned_m
+        if station is None:
+            R = np.diag([std * std, std * std])
+        else:  # range/cross-range ellipse about the station (``models.usbl_noise``)
+            R = usbl_noise(m.position_ned_m, station, std, m.range_m, cfg.usbl_range_std_m,
+                           cfg.usbl_range_scale_std)
         self._close_piece()
         f.update_usbl(m.t, z, R, lin)
         marks = f.marks  # type: ignore[attr-defined]  # (t, fused); none while buffering
@@ -352,7 +362,7 @@ class Navigator:
         f |= NavFlags.DVL_TIMEOUT if s_dvl == "timeout" else (
             NavFlags.DVL_AIDING if self._last[1] > -math.inf else NavFlags.NONE)
         if s_usbl == "timeout" or self._last[2] == -math.inf:
-            if getattr(self.filter, "initialised", True):  # no DR claim without a position
+            if self._reporting:  # no DR claim without a position
                 f |= NavFlags.DEAD_RECKONING
             if s_usbl == "timeout":
                 f |= NavFlags.USBL_TIMEOUT
@@ -364,6 +374,8 @@ class Navigator:
             f |= NavFlags.USBL_REJECTED
         if self._rejected_last[1]:
             f |= NavFlags.DVL_REJECTED
+        if not self._reporting:
+            f |= NavFlags.ALIGNING
         self._states = tuple(out)
         self._flags = f
         self._deadline = deadline
@@ -388,9 +400,9 @@ class Navigator:
             cb, sb = f.cb, f.sb  # type: ignore[attr-defined]
             vn, ve = cb * vn + sb * ve, cb * ve - sb * vn
         n, e = x[0], x[1]
-        if getattr(f, "initialised", True):
+        if self._reporting:
             lat, lon = self.frame.to_latlon_fast(n, e, self._depth)
-        else:  # enhanced, before the start-up consensus: no position (NaN, never anchored)
+        else:  # enhanced, before the start-up consensus and alignment: no position (NaN)
             n = e = lat = lon = math.nan
         dr = self._dr
         if dr is None:

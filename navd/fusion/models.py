@@ -12,6 +12,8 @@ update instead of one per IMU sample, with the same result.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from navd.fusion.frames import Mat3, Vec3, dcm_body_to_ned_f
@@ -66,6 +68,55 @@ def usbl_correct(p_raw: Vec3, C: Mat3, lever_arm: Vec3) -> Vec3:
     lx, ly, lz = lever_arm
     return tuple(p_raw[i] - (C[i][0] * lx + C[i][1] * ly + C[i][2] * lz)  # type: ignore[return-value]
                  for i in range(3))
+
+
+def usbl_noise(fix: Vec3, station: Vec3, std: float, range_m: float | None,
+               range_std: float, range_scale_std: float) -> np.ndarray:
+    """Horizontal noise of a USBL fix made by (or of) a USBL at ``station``: R (m²), (2, 2).
+
+    Not in the paper (its R is a circle, eq. 22); a navd addition. A USBL measures
+    the slant range ``r`` (Table 3: ±0.1 m) and two angles (~±1°), so the fix's
+    error is ``std`` (the angles times the range, what the device reports) across
+    the line of sight but far smaller along it, the horizontal direction
+    ``u = (fix - station) / h``, ``h`` the horizontal distance:
+
+    ``σ_along² = range_std² + (range_scale_std r)² + (std dz / r)² + (std² / h)²``
+
+    the range noise, a sound-speed scale error, the elevation error times the
+    vertical offset ``dz`` (``δh = cos(el) δr - dz δel``), and the fix's own bearing
+    error ``std / h`` (rad), which turns ``std / h`` of the across error into the
+    along direction and also shortens the fix by the chord of an angular error
+    (``h σ_angle²``, the same size). ``σ_along`` never exceeds ``std``, so close
+    to (or below) the station the ellipse becomes the circle of ``std``.
+    ``R = σ_along² u uᵀ + std² (I - u uᵀ)``.
+
+    Args:
+        fix: the fix (USBL head), local NED (m); its down may be NaN (unknown).
+        station: the other end of the acoustic path (relay station or reverse beacon).
+        std: the fix's horizontal 1-sigma (m), > 0.
+        range_m: measured slant range (m), or None to use the fix-station distance.
+        range_std: range 1-sigma (m).
+        range_scale_std: relative range 1-sigma (-).
+    """
+    dn, de = fix[0] - station[0], fix[1] - station[1]
+    h = math.hypot(dn, de)
+    var = std * std
+    if not h > 0.0:
+        return np.diag([var, var])
+    dz = fix[2] - station[2]
+    if not math.isfinite(dz):
+        dz = 0.0
+    r = math.hypot(h, dz)
+    if range_m is not None and math.isfinite(range_m) and range_m > r:
+        dz = math.sqrt(range_m * range_m - h * h)  # the range knows the depth offset too
+        r = range_m
+    sr = range_scale_std * r
+    se = std * dz / r
+    sb = var / h
+    va = min(var, range_std * range_std + sr * sr + se * se + sb * sb)
+    un, ue = dn / h, de / h
+    d = va - var
+    return np.array([[var + d * un * un, d * un * ue], [d * un * ue, var + d * ue * ue]])
 
 
 def F_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:

@@ -31,6 +31,9 @@ class NavFlags(enum.IntFlag):
     """The latest DVL ping was invalid or gated out."""
     ENHANCED = 1 << 11
     """Produced by the ``enhanced`` mode."""
+    ALIGNING = 1 << 12
+    """Enhanced mode at start-up: no position yet (NaN). Waiting for the consensus of
+    USBL fixes, then for the position's 1-sigma to come down (``init_align_*``)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -12,7 +12,7 @@ from tests.evaluation.helpers import solutions, straight_truth, write_nav, write
 
 KEYS = {"mean_position_error_m", "max_position_error_m", "mean_velocity_error_mps",
         "mean_yaw_error_deg", "final_position_error_m", "distance_m", "final_error_ratio",
-        "baselines"}
+        "first_position_s", "position_coverage", "baselines"}
 
 
 @pytest.fixture
@@ -34,6 +34,8 @@ def test_json(files, capsys):
     assert doc["mean_position_error_m"] == pytest.approx(5.0, abs=1e-3)
     assert doc["baselines"]["usbl_raw"]["mean_position_error_m"] == pytest.approx(1.0, abs=1e-3)
     assert doc["mode"] == "paper"
+    assert doc["first_position_s"] == 0.0  # a position from the first epoch on
+    assert doc["position_coverage"] == 1.0
 
 
 def test_table(files, capsys):

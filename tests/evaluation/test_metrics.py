@@ -123,3 +123,34 @@ def test_truth_reprojected_when_origins_differ(tmp_path):
             solutions(t, t - 100.0, np.full(t.size, -50.0)))
     ev = evaluate(read_nav(str(path)), read_truth(str(truth)))
     assert ev.solution.position.max_position_error_m < 0.01
+
+
+def test_first_position_and_coverage_of_a_late_start(tmp_path, truth_file):
+    # No position for the first 12.5 s (enhanced start-up), then 1 m off: the error
+    # figures cover only the reported epochs; the start-up is measured on its own.
+    t = np.round(np.arange(0.0, 100.0, 0.1), 6)
+    north = np.where(t < 12.5, np.nan, t + 1.0)
+    east = np.where(t < 12.5, np.nan, 0.0)
+    ev = _eval(tmp_path, truth_file, solutions(t, north, east))
+    s = ev.solution
+    assert s.first_position_s == pytest.approx(12.5, abs=1e-6)
+    assert s.position_coverage == pytest.approx(np.count_nonzero(t >= 12.5) / t.size)
+    assert s.position.max_position_error_m == pytest.approx(1.0, abs=1e-3)
+    d = ev.as_dict()
+    assert d["first_position_s"] == pytest.approx(12.5, abs=1e-6)
+    assert 0.0 < d["position_coverage"] < 1.0
+    table = ev.table()
+    assert "time to first position (s)" in table
+    assert "12.5" in table
+    assert "position coverage (%)" in table
+
+
+def test_first_position_counts_from_the_first_epoch_inside_truth(tmp_path, truth_file):
+    # Epochs before the truth starts are not part of the run.
+    t = np.round(np.arange(-5.0, 100.0, 0.5), 6)
+    north = np.where(t < 3.0, np.nan, t)
+    ev = _eval(tmp_path, truth_file, solutions(t, north, np.zeros(t.size)))
+    assert ev.solution.first_position_s == pytest.approx(3.0, abs=1e-6)
+    full = _eval(tmp_path, truth_file, solutions(t, t, np.zeros(t.size)))
+    assert full.solution.first_position_s == 0.0
+    assert full.solution.position_coverage == 1.0

@@ -44,7 +44,9 @@ def test_no_position_before_consensus() -> None:
     assert s.sensors["usbl"].state == "waiting"
     assert s.sensors["usbl"].accepted == s.sensors["usbl"].rejected == 0
     assert not s.flags & (NavFlags.DEAD_RECKONING | NavFlags.USBL_AIDING)
-    s = feed(nav, run.measurements, 3.5, 2.5)  # the third agrees
+    assert s.flags & NavFlags.ALIGNING
+    s = feed(nav, run.measurements, 3.5, 2.5)  # the third agrees (1 m fixes: aligned at once)
+    assert not s.flags & NavFlags.ALIGNING
     assert s.sensors["usbl"].accepted == 3
     assert s.sensors["usbl"].state == "valid"
     assert s.flags & NavFlags.USBL_AIDING
@@ -123,3 +125,70 @@ def test_startup_is_deterministic() -> None:
     a = feed(Navigator(FusionConfig(), "enhanced", (0.0, 0.0, 0.0)), run.measurements, 20.0)
     b = feed(Navigator(FusionConfig(), "enhanced", (0.0, 0.0, 0.0)), run.measurements, 20.0)
     assert (a.north_m, a.east_m, a.var_n_m2) == (b.north_m, b.east_m, b.var_n_m2)
+
+
+def _steps(nav: Navigator, ms: list, t_end: float, rate: float = 50.0) -> list:
+    """Every step's solution over (0, t_end]."""
+    out, t = [], 0.0
+    while t < t_end - 1e-9:
+        out.append(feed(nav, ms, t + 1.0 / rate, t, rate))
+        t += 1.0 / rate
+    return out
+
+
+def _major_sigma(s) -> float:
+    a, b, c = s.var_n_m2, s.var_e_m2, s.cov_ne_m2
+    return math.sqrt(0.5 * (a + b) + math.sqrt(0.25 * (a - b) ** 2 + c * c))
+
+
+def test_no_position_until_aligned() -> None:
+    # 5 m fixes: three agree long before their mean is within 2 m.
+    run = make_run(seed=37, duration_s=60.0, usbl_std=5.0)
+    cfg = FusionConfig(init_align_std_m=2.0, init_align_max_s=120.0)
+    sols = _steps(Navigator(cfg, "enhanced", (0.0, 0.0, 0.0)), run.measurements, 60.0)
+    consensus = next(i for i, s in enumerate(sols) if s.sensors["usbl"].accepted > 0)
+    first = next(i for i, s in enumerate(sols) if math.isfinite(s.north_m))
+    assert first > consensus  # waited beyond the consensus...
+    assert sols[first].sensors["usbl"].accepted > cfg.init_consensus_count  # ...for more fixes
+    for s in sols[:first]:
+        assert math.isnan(s.north_m)
+        assert math.isnan(s.lat_deg)
+        assert s.flags & NavFlags.ALIGNING
+        assert not s.flags & NavFlags.DEAD_RECKONING
+    for s in sols[consensus:first]:
+        assert _major_sigma(s) > cfg.init_align_std_m
+        assert s.flags & NavFlags.USBL_AIDING  # the fixes are fused meanwhile
+    for s in sols[first:]:  # latched: reported from then on
+        assert math.isfinite(s.north_m)
+        assert math.isfinite(s.lat_deg)
+        assert not s.flags & NavFlags.ALIGNING
+    assert _major_sigma(sols[first]) <= cfg.init_align_std_m
+
+
+def test_alignment_time_is_bounded() -> None:
+    run = make_run(seed=38, duration_s=40.0, usbl_std=5.0)
+    cfg = FusionConfig(init_align_std_m=0.01, init_align_max_s=12.0)  # never that good
+    sols = _steps(Navigator(cfg, "enhanced", (0.0, 0.0, 0.0)), run.measurements, 40.0)
+    consensus = next(s.t for s in sols if s.sensors["usbl"].accepted > 0)
+    first = next(s.t for s in sols if math.isfinite(s.north_m))
+    assert first == pytest.approx(consensus + cfg.init_align_max_s, abs=0.021)
+    tn, te = _truth_at(run, first)
+    s = next(s for s in sols if s.t == first)
+    assert math.hypot(s.north_m - tn, s.east_m - te) < 4.0 * _major_sigma(s)
+
+
+def test_sinks_send_no_fix_while_aligning() -> None:
+    from navd.sinks.json_feed import feed_document
+    from navd.sinks.nmea import Fix
+
+    run = make_run(seed=39, duration_s=20.0, usbl_std=5.0)
+    cfg = FusionConfig(init_align_std_m=0.01, init_align_max_s=60.0)
+    s = feed(Navigator(cfg, "enhanced", (10.0, 20.0, 0.0)), run.measurements, 20.0)
+    assert s.sensors["usbl"].accepted > 0
+    assert s.flags & NavFlags.ALIGNING
+    assert not Fix.from_solution(s).valid  # NMEA: q=0, V/N, empty position fields
+    doc = feed_document(s, 0)
+    assert doc["position"]["lat_deg"] is None
+    assert doc["position"]["north_m"] is None
+    assert "ALIGNING" in doc["flags"]
+    assert "DEAD_RECKONING" not in doc["flags"]

@@ -69,7 +69,8 @@ def test_gga_positions_near_truth(relay_run: tuple[BenchRun, Any]) -> None:
     frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_m)
     truth, clock = run.sim.truth, run.clock
     gga = [g for g in run.listener.nmea.gga if 0 <= clock.sim_time(g[0]) <= truth.t[-1]]
-    assert len(gga) > 5 * RUN_S
+    # enhanced mode sends no fix until the start-up consensus and alignment (~7 s of the run)
+    assert len(gga) > 3 * RUN_S
     errors = []
     for t, lat, lon in gga:
         n, e, _ = frame.from_geodetic(lat, lon, o.alt_m)
@@ -81,8 +82,9 @@ def test_gga_positions_near_truth(relay_run: tuple[BenchRun, Any]) -> None:
 
 def test_position_error_is_bounded(relay_run: tuple[BenchRun, Any]) -> None:
     a = relay_run[0].report["accuracy"]
-    # enhanced mode has no position until three USBL fixes agree (~5 s into a relay run)
-    assert a["n_epochs"] > 0.4 * RUN_S * 50
+    # enhanced mode has no position until three USBL fixes agree and the filter has
+    # aligned (its position 1-sigma below 1 m: ~7 s into a relay run)
+    assert a["n_epochs"] > 0.25 * RUN_S * 50
     assert a["mean_position_error_m"] < 3.0
     assert a["max_position_error_m"] < 10.0
     assert a["mean_velocity_error_mps"] < 0.2
@@ -135,7 +137,7 @@ def test_recorded_log_replays(relay_run: tuple[BenchRun, Any], tmp_path: Path) -
     ok = np.isfinite(north)
     first = int(np.argmax(ok))
     assert ok.any()
-    assert first < 0.6 * len(rows)  # a position once three fixes agree...
+    assert first < 0.75 * len(rows)  # a position once three fixes agree and it aligned...
     assert ok[first:].all()  # ...and the replayed filter keeps navigating
 
 
