@@ -178,6 +178,10 @@ class Daemon:
         finally:
             stop.cancel()
             self.notifier.stopping("stopping")
+            if self.read_gate is not None:  # what the held serial links have waiting:
+                self.read_gate.release()  # read and recorded before the links close
+                with contextlib.suppress(asyncio.CancelledError):
+                    await asyncio.sleep(0.02)
             for t in tasks.values():
                 t.cancel()
             for t in tasks.values():

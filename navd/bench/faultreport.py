@@ -7,7 +7,11 @@
   daemon's own emission time (its ``t_emit`` counter: immune to the bench's
   scheduling; epochs the bench missed are interpolated by ``seq``) and by
   arrival; and between
-  NMEA GGA sentences by arrival. Limit: two output periods.
+  NMEA GGA sentences by arrival. Limit: two output periods, judged on the gap
+  *net of machine stalls*: the part of each interval during which the bench's
+  real-time probe (``navd.bench.stallprobe``) saw the whole machine stopped is
+  not the daemon's doing and is subtracted (the raw figure is reported beside).
+  Without a real-time probe (not root) the raw gaps are judged.
 * **Recovered**: seconds from the end of the fault (or the device's return)
   until the sensor's state in the JSON feed is ``valid`` again (recorder: its
   state ``recording``).
@@ -29,6 +33,7 @@ import numpy as np
 
 from navd import rawlog
 from navd.bench.faults import FAULTS, FaultRecord
+from navd.bench.stallprobe import Stalls
 from navd.fusion.solution import NavFlags
 
 STREAMS = {"imu": 0, "dvl": 1, "usbl": 2}
@@ -69,6 +74,18 @@ def _max_gap(t: np.ndarray, lo: float, hi: float) -> float | None:
     return None if g is None else g[0]
 
 
+def _max_net_gap(t: np.ndarray, lo: float, hi: float, stalls: Stalls) -> float | None:
+    """Longest interval between consecutive times in [lo, hi], each interval less the
+    machine stalls inside it."""
+    sel = t[(t >= lo) & (t <= hi)]
+    if sel.size < 2:
+        return None
+    d = np.diff(sel)
+    for i in np.flatnonzero(d > 0.005):
+        d[i] -= stalls.overlap(float(sel[i]), float(sel[i + 1]))
+    return float(d.max())
+
+
 def _gap_at(t: np.ndarray, lo: float, hi: float) -> tuple[float, float] | None:
     """(longest interval, the time it started) over the samples in [lo, hi]."""
     sel = t[(t >= lo) & (t <= hi)]
@@ -94,13 +111,31 @@ def daemon_times(j: Any) -> np.ndarray:
 
 
 def gaps(run: Any, lo: float, hi: float) -> dict[str, float | None]:
-    """Longest JSON (daemon time, arrival) and NMEA GGA (arrival) gaps in [lo, hi], s."""
+    """Longest JSON (daemon time, arrival) and NMEA GGA (arrival) gaps in [lo, hi], s,
+    raw and net of machine stalls (``*_net_s``; the raw ones if no real-time probe ran)."""
     j, n = run.listener.json, run.listener.nmea
     t_daemon = daemon_times(j)
     t_recv = np.asarray(j.t_recv, dtype=float)
     gga = np.asarray([t for t, k in zip(n.t_recv, n.kinds, strict=True) if k == "GGA"])
+    stalls = getattr(run, "stalls", None)
+    if stalls is None or not stalls.realtime:
+        stalls = Stalls()
     return {"json_s": _max_gap(t_daemon, lo, hi), "json_recv_s": _max_gap(t_recv, lo, hi),
-            "nmea_s": _max_gap(gga, lo, hi) if gga.size else None}
+            "nmea_s": _max_gap(gga, lo, hi) if gga.size else None,
+            "json_net_s": _max_net_gap(t_daemon, lo, hi, stalls),
+            "nmea_net_s": _max_net_gap(gga, lo, hi, stalls) if gga.size else None,
+            "stall_s": stalls.longest(lo, hi)}
+
+
+def _gaps_ok(g: dict[str, float | None], periods: dict[str, float]) -> bool:
+    """Net JSON and NMEA gaps within two output periods."""
+    js, ns = g["json_net_s"], g["nmea_net_s"]
+    return (js is not None and js <= 2 * periods["json"]
+            and (ns is None or ns <= 2 * periods["nmea"]))
+
+
+def _ms(x: float | None) -> float | None:
+    return None if x is None else x * 1e3
 
 
 def _flag_names(bits: int) -> list[str]:
@@ -148,10 +183,11 @@ def _fault_row(run: Any, rec: FaultRecord, logs: dict[str, Any], periods: dict[s
             if t_recv[k] - end > RECOVERY_LIMIT_S:
                 break
     g = gaps(run, rec.t_start, min(next_start, end + 3.0))
-    row["max_gap_json_ms"] = None if g["json_s"] is None else g["json_s"] * 1e3
-    row["max_gap_nmea_ms"] = None if g["nmea_s"] is None else g["nmea_s"] * 1e3
-    ok_gap = (g["json_s"] is not None and g["json_s"] <= 2 * periods["json"]
-              and (g["nmea_s"] is None or g["nmea_s"] <= 2 * periods["nmea"]))
+    row["max_gap_json_ms"], row["max_gap_nmea_ms"] = _ms(g["json_s"]), _ms(g["nmea_s"])
+    row["max_net_gap_json_ms"] = _ms(g["json_net_s"])
+    row["max_net_gap_nmea_ms"] = _ms(g["nmea_net_s"])
+    row["machine_stall_ms"] = _ms(g["stall_s"])
+    ok_gap = _gaps_ok(g, periods)
     ok_rc = not kind.link or (row["reconnect_s"] is not None
                               and row["reconnect_s"] <= RECONNECT_LIMIT_S)
     ok_rec = col is None or row["recovered_s"] is not None
@@ -211,9 +247,10 @@ def fault_report(run: Any, records: list[FaultRecord], baseline: dict[str, Any] 
         "faults": len(rows), "survived": sum(r["survived"] for r in rows),
         "all_survived": all(r["survived"] for r in rows),
         "bytes_lost": sum(b["lost"] for b in by.values()),
-        "max_gap_json_ms": None if g["json_s"] is None else g["json_s"] * 1e3,
-        "max_gap_json_recv_ms": None if g["json_recv_s"] is None else g["json_recv_s"] * 1e3,
-        "max_gap_nmea_ms": None if g["nmea_s"] is None else g["nmea_s"] * 1e3,
+        "max_gap_json_ms": _ms(g["json_s"]), "max_gap_json_recv_ms": _ms(g["json_recv_s"]),
+        "max_gap_nmea_ms": _ms(g["nmea_s"]),
+        "max_net_gap_json_ms": _ms(g["json_net_s"]), "max_net_gap_nmea_ms": _ms(g["nmea_net_s"]),
+        "machine": run.stalls.summary() if getattr(run, "stalls", None) else None,
         "max_gap_json_at_s": _at(run, lo, hi),
         "gap_limit_json_ms": 2e3 * periods["json"], "gap_limit_nmea_ms": 2e3 * periods["nmea"],
         "mean_position_error_m": acc, "baseline_mean_position_error_m": base,
@@ -222,9 +259,7 @@ def fault_report(run: Any, records: list[FaultRecord], baseline: dict[str, Any] 
         "json_unparsed": run.listener.json.bad,
         "rawlog_files": logs["files"], "rawlog_corrupt_records": logs["corrupt_records"],
     }
-    summary["gaps_ok"] = bool(
-        g["json_s"] is not None and g["json_s"] <= 2 * periods["json"]
-        and (g["nmea_s"] is None or g["nmea_s"] <= 2 * periods["nmea"]))
+    summary["gaps_ok"] = _gaps_ok(g, periods)
     summary["accuracy_ok"] = None if ratio is None else bool(ratio <= ACCURACY_RATIO_LIMIT)
     summary["ok"] = bool(summary["all_survived"] and summary["bytes_lost"] == 0
                          and summary["gaps_ok"] and summary["accuracy_ok"] is not False)
@@ -244,13 +279,25 @@ def _f(x: Any, spec: str = ".0f", none: str = "-") -> str:
     return str(x)
 
 
+def _stall_line(m: dict[str, Any] | None) -> str:
+    if not m or not m.get("probe_ran"):
+        return "not measured (the probe did not run): raw gaps judged"
+    if not m["realtime"]:
+        kind = "probe WITHOUT real-time priority: contention included, raw gaps judged"
+    else:
+        kind = "real-time probe: the whole machine stopped, every process waited"
+    return (f"{m['stalls_over_10ms']} over 10 ms, {m['stalls_over_40ms']} over 40 ms, longest "
+            f"{m['longest_ms']:.0f} ms ({kind})")
+
+
 def fault_table(f: dict[str, Any]) -> str:
     """The fault section as text."""
     s = f["summary"]
     lines = ["faults (times: wall s after simulated t=0; gaps: longest output interval in the "
              "fault window; reconnect: first byte received after the device came back)",
              f"  {'fault':18s} {'at':>5s} {'dur':>4s}  {'survived':8s} {'reconn':>7s} "
-             f"{'recov':>6s} {'gapJSON':>8s} {'gapNMEA':>8s}  flags raised / notes"]
+             f"{'recov':>6s} {'gapJSON':>8s} {'(net)':>6s} {'gapNMEA':>8s} {'(net)':>6s} "
+             f"{'stall':>6s}  flags raised / notes"]
     for r in f["rows"]:
         notes = ",".join(r["flags_raised"]) or "-"
         for key in ("skipped", "error", "offset_ne_m", "unread_at_close", "ballast_kb"):
@@ -260,7 +307,8 @@ def fault_table(f: dict[str, Any]) -> str:
             f"  {r['kind']:18s} {r['at_s']:5.0f} {r['duration_s']:4.1f}  "
             f"{_f(r['survived']):8s} {_f(r['reconnect_s'], '.3f'):>7s} "
             f"{_f(r['recovered_s'], '.2f'):>6s} {_f(r['max_gap_json_ms']):>6s}ms "
-            f"{_f(r['max_gap_nmea_ms']):>6s}ms  {notes}")
+            f"{_f(r['max_net_gap_json_ms']):>6s} {_f(r['max_gap_nmea_ms']):>6s}ms "
+            f"{_f(r['max_net_gap_nmea_ms']):>6s} {_f(r['machine_stall_ms']):>4s}ms  {notes}")
     lines += ["", "bytes per device (lost = written - discarded at unplug - recorded - "
               "not recorded while the disk was full)",
               f"  {'dev':5s} {'written':>9s} {'injected':>9s} {'read':>9s} {'recorded':>9s} "
@@ -273,10 +321,12 @@ def fault_table(f: dict[str, Any]) -> str:
     lines += ["", "verdict",
               f"  faults survived       {s['survived']}/{s['faults']}",
               f"  bytes lost            {s['bytes_lost']}",
-              f"  longest output gap    JSON {_f(s['max_gap_json_ms'])} ms (by arrival "
-              f"{_f(s['max_gap_json_recv_ms'])} ms; limit {s['gap_limit_json_ms']:.0f}; at "
-              f"{_f(s.get('max_gap_json_at_s'), '.1f')} s), "
-              f"NMEA {_f(s['max_gap_nmea_ms'])} ms (limit {s['gap_limit_nmea_ms']:.0f})",
+              f"  longest output gap    JSON {_f(s['max_net_gap_json_ms'])} ms net of machine "
+              f"stalls (raw {_f(s['max_gap_json_ms'])} ms, by arrival "
+              f"{_f(s['max_gap_json_recv_ms'])} ms, at {_f(s.get('max_gap_json_at_s'), '.1f')} s;"
+              f" limit {s['gap_limit_json_ms']:.0f}), NMEA {_f(s['max_net_gap_nmea_ms'])} ms net "
+              f"(raw {_f(s['max_gap_nmea_ms'])} ms; limit {s['gap_limit_nmea_ms']:.0f})",
+              f"  machine stalls        {_stall_line(s.get('machine'))}",
               f"  mean position error   {_f(s['mean_position_error_m'], '.2f')} m with faults, "
               f"{_f(s['baseline_mean_position_error_m'], '.2f')} m without: ratio "
               f"{_f(s['error_ratio'], '.2f')} (limit {s['error_ratio_limit']:g})",

@@ -156,6 +156,13 @@ def table(r: dict[str, Any]) -> str:
               f"VmHWM {_fmt(d.get('vmhwm_mb'), '.1f')} MB",
               f"  exit     {d.get('exit_code')} after SIGTERM "
               f"({_fmt(d.get('stop_s'), '.2f')} s)"]
+    m = r.get("machine") or {}
+    if m.get("probe_ran"):
+        lines += ["", "machine (a probe that sleeps 3 ms at a time"
+                  f"{', real-time priority' if m['realtime'] else ', normal priority'}: "
+                  "stalls are wake-ups that came late, for every process)",
+                  f"  stalls   {m['stalls_over_10ms']} over 10 ms, {m['stalls_over_40ms']} over "
+                  f"40 ms, longest {_fmt(m['longest_ms'], '.0f')} ms"]
     lines += ["", "devices (bytes written; read = the daemon's <dev>_bytes_rx counter; dropped = "
               "written while no reader, e.g. the power-on WakeUp)"]
     for name, dev in r["devices"].items():

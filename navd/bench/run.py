@@ -42,6 +42,7 @@ from navd.bench.process import (
     user_percent,
     write_config,
 )
+from navd.bench.stallprobe import StallProbe, Stalls
 from navd.errors import NavdError
 from navd.sim import SimResult, load_scenario, simulate
 
@@ -93,6 +94,7 @@ class BenchRun:
     samples: list[ProcSample] = field(default_factory=list)
     fault_records: list[FaultRecord] = field(default_factory=list)
     window: tuple[float, float] = (math.nan, math.nan)  # host time of the measured span
+    stalls: Stalls = field(default_factory=Stalls)  # the machine's own stalls (stallprobe)
 
 
 def _sim(opts: BenchOptions) -> SimResult:
@@ -155,6 +157,7 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
     daemon = DaemonProcess(cfg_path, workdir / "navd.log")
     run = BenchRun(opts, workdir, res, clock, devices, listener, daemon, cfg_path, rec_dir)
     tasks: list[asyncio.Task[Any]] = []
+    probe = StallProbe()
     disk = DiskFiller(rec_dir, opts.disk_mb) if opts.faults else None
     try:
         if disk is not None and any(f.kind == "disk_full" for f in opts.faults or []):
@@ -166,6 +169,7 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
                        listener.nmea_port, listener.json_port, str(rec_dir))
         write_config(daemon_config(res.scenario, ep, mode=opts.mode, loop_hz=opts.loop_hz,
                                    nmea_hz=opts.nmea_hz, json_hz=opts.json_hz), cfg_path)
+        await probe.start()
         await daemon.start()
         await _until(clock.wait_started(), daemon, opts.startup_timeout_s,
                      "the daemon to configure the IMU (GoToMeasurement)")
@@ -192,6 +196,7 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
             await _until(t, daemon, 60, t.get_name())
         await _wait_all_read(run)
         await daemon.terminate(opts.stop_timeout_s)
+        run.stalls = await probe.stop()
         run.window = (run.samples[0].t, run.samples[1].t)
         run.report = build_report(run)
         if opts.faults:
@@ -204,6 +209,7 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await t
         daemon.kill()
+        probe.kill()
         if daemon.proc is not None and daemon.proc.returncode is None:
             with contextlib.suppress(Exception):
                 await asyncio.wait_for(daemon.proc.wait(), 5)
@@ -254,6 +260,7 @@ def build_report(run: BenchRun) -> dict[str, Any]:
                    "exit_code": run.daemon.exit_code, "stop_s": run.daemon.stop_s},
         "devices": {n: d.summary() for n, d in run.devices.items()},
         "daemon_bytes_rx": _bytes_rx(lst.json.last),
+        "machine": run.stalls.summary(),
         "forwarded_nmea": lst.forwarded,
     }
     r["targets"] = rep.targets(r, opts.loop_hz)

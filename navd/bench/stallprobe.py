@@ -1,0 +1,125 @@
+"""A real-time probe of the machine's own stalls, to tell them from the daemon's.
+
+A virtual machine can be paused by its host: every process in it, whatever its
+priority, stops for tens of milliseconds (this project's 2-core VM was measured
+stopping for up to ~100 ms several times a minute, even for a ``SCHED_FIFO``
+process that only sleeps). An output gap that spans such a stall is the
+machine's, not navd's. The probe is a tiny child process, ``SCHED_FIFO`` when
+allowed (then CPU contention inside the machine cannot delay it), that sleeps
+``period_s`` at a time and records every wake-up later than ``threshold_s`` as a
+stall ``(start, duration)`` on ``CLOCK_MONOTONIC``, the clock the bench and the
+daemon stamp outputs with. Without real-time priority (not root) its stalls also
+include CPU contention, and ``realtime`` says so.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import signal
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+_PROBE = """\
+import json, os, signal, sys, time
+period, threshold, limit = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+try:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(sys.argv[4])))
+    realtime = True
+except (OSError, AttributeError):
+    realtime = False
+stop = []
+signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+print("ready", flush=True)
+stalls, wakes, prev = [], 0, time.monotonic()
+while not stop:
+    time.sleep(period)
+    now = time.monotonic()
+    late = now - prev - period
+    if late > threshold and len(stalls) < limit:
+        stalls.append((prev + period, late))
+    prev, wakes = now, wakes + 1
+print(json.dumps({"realtime": realtime, "wakes": wakes, "stalls": stalls}), flush=True)
+"""
+
+
+@dataclass
+class Stalls:
+    """What the probe saw: stall starts and durations (s), sorted by start."""
+
+    start: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    duration: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    realtime: bool = False
+    wakes: int = 0
+    ran: bool = False
+
+    def overlap(self, a: float, b: float) -> float:
+        """Seconds of stall inside ``[a, b]``."""
+        if b <= a or not self.start.size:
+            return 0.0
+        lo = np.maximum(self.start, a)
+        hi = np.minimum(self.start + self.duration, b)
+        return float(np.clip(hi - lo, 0.0, None).sum())
+
+    def longest(self, a: float = -np.inf, b: float = np.inf) -> float:
+        """The longest stall overlapping ``[a, b]`` (s), 0 if none."""
+        if not self.start.size:
+            return 0.0
+        sel = (self.start + self.duration >= a) & (self.start <= b)
+        return float(self.duration[sel].max()) if sel.any() else 0.0
+
+    def count(self, at_least_s: float) -> int:
+        """How many stalls lasted ``at_least_s`` or more."""
+        return int((self.duration >= at_least_s).sum())
+
+    def summary(self) -> dict[str, object]:
+        """JSON-able figures for the report."""
+        return {"probe_ran": self.ran, "realtime": self.realtime, "wakes": self.wakes,
+                "stalls_over_10ms": self.count(0.010), "stalls_over_40ms": self.count(0.040),
+                "longest_ms": round(self.longest() * 1e3, 1)}
+
+
+class StallProbe:
+    """Run the probe child alongside a bench run (``start``, then ``stop`` -> ``Stalls``)."""
+
+    def __init__(self, period_s: float = 0.003, threshold_s: float = 0.005,
+                 limit: int = 100_000, priority: int = 10) -> None:
+        self._args = [str(period_s), str(threshold_s), str(limit), str(priority)]
+        self._proc: asyncio.subprocess.Process | None = None
+
+    async def start(self) -> None:
+        """Spawn the probe and wait until it runs."""
+        self._proc = await asyncio.create_subprocess_exec(
+            sys.executable, "-c", _PROBE, *self._args, stdin=asyncio.subprocess.DEVNULL,
+            stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.DEVNULL)
+        assert self._proc.stdout is not None
+        async with asyncio.timeout(10):
+            await self._proc.stdout.readline()
+
+    async def stop(self) -> Stalls:
+        """End the probe; what it measured (empty if it failed)."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return Stalls()
+        with contextlib.suppress(ProcessLookupError):
+            proc.send_signal(signal.SIGTERM)
+        try:
+            async with asyncio.timeout(5):
+                out, _ = await proc.communicate()
+            doc = json.loads(out.decode().strip().splitlines()[-1])
+        except (TimeoutError, ValueError, IndexError):
+            with contextlib.suppress(ProcessLookupError):
+                proc.kill()
+            await proc.wait()
+            return Stalls()
+        pairs = np.asarray(doc["stalls"], dtype=float).reshape(-1, 2)
+        return Stalls(pairs[:, 0], pairs[:, 1], bool(doc["realtime"]), int(doc["wakes"]), True)
+
+    def kill(self) -> None:
+        """Error paths: end the probe at once."""
+        if self._proc is not None and self._proc.returncode is None:
+            with contextlib.suppress(ProcessLookupError):
+                self._proc.kill()

@@ -1,0 +1,73 @@
+"""The machine-stall probe and the fault report's gaps net of machine stalls."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from navd.bench.faultreport import gaps
+from navd.bench.stallprobe import StallProbe, Stalls
+
+pytestmark = pytest.mark.timeout(30)
+
+
+def test_overlap_counts_only_the_stall_time_inside_the_interval() -> None:
+    s = Stalls(np.array([1.0, 2.0, 5.0]), np.array([0.5, 0.1, 1.0]), realtime=True, ran=True)
+    assert s.overlap(0.0, 10.0) == pytest.approx(1.6)
+    assert s.overlap(1.25, 2.05) == pytest.approx(0.25 + 0.05)
+    assert s.overlap(3.0, 4.0) == 0.0
+    assert s.overlap(4.0, 3.0) == 0.0
+    assert s.longest(1.9, 2.2) == pytest.approx(0.1)
+    assert s.longest() == pytest.approx(1.0)
+    assert s.count(0.5) == 2
+
+
+def _run(t_emit: list[float], stalls: Stalls) -> SimpleNamespace:
+    n = len(t_emit)
+    json = SimpleNamespace(t_emit=t_emit, t=t_emit, seq=list(range(n)), t_recv=t_emit)
+    nmea = SimpleNamespace(t_recv=[], kinds=[])
+    return SimpleNamespace(listener=SimpleNamespace(json=json, nmea=nmea), stalls=stalls)
+
+
+def test_a_gap_spanning_a_machine_stall_is_judged_net_of_it() -> None:
+    t = [k * 0.02 for k in range(100)]
+    t = t[:50] + [x + 0.1 for x in t[50:]]  # one 120 ms interval at t = 0.98
+    stall = Stalls(np.array([1.0]), np.array([0.09]), realtime=True, ran=True)
+    g = gaps(_run(t, stall), 0.0, 10.0)
+    assert g["json_s"] == pytest.approx(0.12)
+    assert g["json_net_s"] == pytest.approx(0.03)
+    # the daemon's own gap is not hidden by a stall elsewhere
+    elsewhere = Stalls(np.array([0.2]), np.array([0.09]), realtime=True, ran=True)
+    assert gaps(_run(t, elsewhere), 0.0, 10.0)["json_net_s"] == pytest.approx(0.12)
+    # a probe without real-time priority measured contention too: raw gaps are judged
+    soft = Stalls(np.array([1.0]), np.array([0.09]), realtime=False, ran=True)
+    assert gaps(_run(t, soft), 0.0, 10.0)["json_net_s"] == pytest.approx(0.12)
+
+
+def test_the_probe_runs_and_sees_a_stopped_process() -> None:
+    """A stall is a late wake-up: stopping the probe itself with SIGSTOP must show."""
+    import os
+    import signal
+
+    async def main() -> Stalls:
+        probe = StallProbe()
+        await probe.start()
+        assert probe._proc is not None
+        await asyncio.sleep(0.2)
+        t0 = time.monotonic()
+        os.kill(probe._proc.pid, signal.SIGSTOP)
+        await asyncio.sleep(0.3)
+        os.kill(probe._proc.pid, signal.SIGCONT)
+        await asyncio.sleep(0.2)
+        s = await probe.stop()
+        assert s.ran
+        assert s.wakes > 50
+        assert s.longest(t0, t0 + 0.35) >= 0.25
+        return s
+
+    s = asyncio.run(main())
+    assert s.summary()["stalls_over_40ms"] >= 1
