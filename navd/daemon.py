@@ -97,6 +97,11 @@ class Daemon:
                 meta={"navd_version": __version__, "origin": list(self.origin),
                       "fusion_mode": cfg.fusion_mode, "loop_rate_hz": cfg.loop.rate_hz})
         self._build_runners()
+        self._counter_keys = [
+            (name, r, tuple(f"{name}_{k}" for k in (
+                "connected", "connects", "bytes_rx", "bytes_unrecorded", "last_rx",
+                "frame_errors", "rejected", "checksum_errors", "bytes_skipped")))
+            for name, r in self.runners.items()]
 
     # ----------------------------------------------------------------- wiring
 
@@ -292,19 +297,20 @@ class Daemon:
                              "task_restarts": self.task_restarts,
                              "gc_max_pause_ms": round(self.gc_max_pause_ms, 2),
                              "gc_slow": self.gc_slow}
-        for name, r in self.runners.items():
+        last_rx, prev = self._last_rx, self._health_prev
+        for name, r, k in self._counter_keys:  # 50 times a second: no key formatting
             s = r.stats
-            c[f"{name}_connected"] = s.connected
-            c[f"{name}_connects"] = s.connects
-            c[f"{name}_bytes_rx"] = s.bytes_rx
-            c[f"{name}_bytes_unrecorded"] = s.bytes_unrecorded
-            c[f"{name}_last_rx"] = self._last_rx.get(name)
-            c[f"{name}_frame_errors"] = self._health_prev.get(f"{name}_frame_errors", 0)
-            c[f"{name}_rejected"] = self._health_prev.get(f"{name}_rejected", 0)
+            c[k[0]] = s.connected
+            c[k[1]] = s.connects
+            c[k[2]] = s.bytes_rx
+            c[k[3]] = s.bytes_unrecorded
+            c[k[4]] = last_rx.get(name)
+            c[k[5]] = prev.get(k[5], 0)
+            c[k[6]] = prev.get(k[6], 0)
             dec = getattr(r.adapter, "decoder", None)
             if dec is not None:
-                c[f"{name}_checksum_errors"] = dec.stats.checksum_errors
-                c[f"{name}_bytes_skipped"] = dec.stats.bytes_skipped
+                c[k[7]] = dec.stats.checksum_errors
+                c[k[8]] = dec.stats.bytes_skipped
         if self.recorder is not None:
             st = self.recorder.status
             c["recorder_state"] = getattr(st, "state", "")

@@ -85,6 +85,10 @@ class SensorTable(Mapping[str, SensorStatus]):
     def __repr__(self) -> str:
         return f"SensorTable({dict(self)!r})"
 
+    def rows(self) -> Iterator[tuple[str, str, int, int]]:
+        """``(name, state, accepted, rejected)`` per sensor, without building objects."""
+        return zip(SENSOR_NAMES, self._states, self._accepted, self._rejected, strict=True)
+
 
 @dataclass(frozen=True)
 class NavSolution:

@@ -27,7 +27,7 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from navd.fusion.solution import SensorStatus
+from navd.fusion.solution import NavSolution, SensorStatus, SensorTable
 from navd.sinks.base import (
     PredictFn,
     RateGate,
@@ -127,9 +127,55 @@ def _plain_counters(base: Any) -> dict[str, Any]:
     return doc if isinstance(doc, dict) else {}
 
 
+def _f(v: Any) -> float | None:
+    """A solution field: the float if finite, else None (NaN: no position yet)."""
+    if type(v) is float:
+        return v if v - v == 0.0 else None
+    return None if v is None else finite(v)
+
+
+def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
+                  counters: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``feed_document`` for the navigator's own ``NavSolution`` (the daemon's 50 Hz
+    path): the same document, read straight from the fields (tested equal)."""
+    f = _f
+    cov = {"var_n_m2": f(sol.var_n_m2), "var_e_m2": f(sol.var_e_m2),
+           "cov_ne_m2": f(sol.cov_ne_m2), "var_d_m2": None, "var_u_m2_s2": f(sol.var_u_m2_s2),
+           "var_v_m2_s2": f(sol.var_v_m2_s2), "var_w_m2_s2": f(sol.var_w_m2_s2)}
+    vn, ve = cov["var_n_m2"], cov["var_e_m2"]
+    ellipse = None
+    if vn is not None and ve is not None:
+        smaj, smin, orient = error_ellipse(max(vn, 0.0), max(ve, 0.0), cov["cov_ne_m2"] or 0.0)
+        ellipse = {"smaj_m": smaj, "smin_m": smin, "orient_deg": orient}
+    flags = sol.flags
+    sensors = sol.sensors
+    if type(sensors) is SensorTable:
+        table = {name: {"state": st, "accepted": acc, "rejected": rej}
+                 for name, st, acc, rej in sensors.rows()}
+    else:
+        table = ({str(k): sensor_entry(v) for k, v in sensors.items()}
+                 if isinstance(sensors, Mapping) else {})
+    return {
+        "type": "navd.solution", "version": 1, "seq": seq, "t": f(sol.t), "utc": utc_iso,
+        "position": {"lat_deg": f(sol.lat_deg), "lon_deg": f(sol.lon_deg),
+                     "north_m": f(sol.north_m), "east_m": f(sol.east_m),
+                     "down_m": f(sol.down_m)},
+        "velocity": {"vn_m_s": f(sol.vn_m_s), "ve_m_s": f(sol.ve_m_s), "u_m_s": f(sol.u_m_s),
+                     "v_m_s": f(sol.v_m_s), "w_m_s": f(sol.w_m_s)},
+        "attitude": {"roll_deg": f(sol.roll_deg), "pitch_deg": f(sol.pitch_deg),
+                     "yaw_deg": f(sol.yaw_deg), "yaw_std_deg": f(sol.yaw_std_deg)},
+        "covariance": cov, "ellipse": ellipse,
+        "flags": flag_names(flags), "flags_value": int(flags) if isinstance(flags, int) else None,
+        "sensors": table,
+        "counters": _plain_counters(counters) if counters else {},
+    }
+
+
 def feed_document(solution: Any, seq: int, utc_iso: str | None = None,
                   counters: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The JSON feed document for one epoch (see the module docstring)."""
+    if type(solution) is NavSolution:
+        return _nav_document(solution, seq, utc_iso, counters)
     doc: dict[str, Any] = {"type": "navd.solution", "version": 1, "seq": seq,
                            "t": _value(solution, ("t",)), "utc": utc_iso}
     for group, items in _GROUPS.items():
@@ -174,7 +220,9 @@ class JsonUdpSink:
     def encode(self, solution: Any) -> bytes:
         """The datagram for ``solution`` (also used by tests and a future HTTP page)."""
         stats = self.sender.stats
-        extra = dict(self.counters_source()) if self.counters_source is not None else {}
+        # counters_source builds a fresh dict per call: extended here, not copied
+        extra = self.counters_source() if self.counters_source is not None else {}
+        extra = extra if type(extra) is dict else dict(extra)
         extra["json_datagrams_sent"] = stats.datagrams_sent
         extra["json_send_errors"] = stats.send_errors
         doc = feed_document(solution, self.seq, self._utc().isoformat(timespec="milliseconds"),

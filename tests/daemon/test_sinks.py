@@ -267,3 +267,30 @@ def test_real_navsolution_before_first_usbl_fix_is_no_fix() -> None:
     assert int(gga.gps_qual) == 0
     no_imu = Fix.from_solution(_real_solution(flags=sol_mod.NavFlags.IMU_TIMEOUT))
     assert no_imu.heading_deg is None
+
+
+def test_navsolution_fast_path_gives_the_generic_document() -> None:
+    """``feed_document`` reads a ``NavSolution`` straight from its fields; any other object
+    goes through the generic attribute lookup: both must give the same document."""
+    sol_mod = pytest.importorskip("navd.fusion.solution")
+    nan = float("nan")
+    table = sol_mod.SensorTable(("valid", "rejected", "waiting", "timeout"), (9, 8, 0, 1),
+                                (0, 2, 0, 5))
+    cases = [_real_solution(), _real_solution(sensors=table),
+             _real_solution(north_m=nan, east_m=nan, lat_deg=nan, lon_deg=nan, var_n_m2=nan,
+                            var_e_m2=nan, cov_ne_m2=nan, sensors=table,
+                            flags=sol_mod.NavFlags.ALIGNING | sol_mod.NavFlags.IMU_OK)]
+
+    class Other:
+        """Not a NavSolution: the generic path."""
+
+    for sol in cases:
+        other = Other()
+        other.__dict__.update(sol.__dict__)
+        counters = {"steps": 5, "t_emit": 1.5, "bad": nan}
+        fast = feed_document(sol, 3, "2026-01-01T00:00:00.000+00:00", counters)
+        slow = feed_document(other, 3, "2026-01-01T00:00:00.000+00:00", counters)
+        assert json.dumps(fast) == json.dumps(slow)
+        assert fast["counters"]["bad"] is None
+    assert feed_document(cases[1], 0)["sensors"]["usbl"] == {"state": "waiting", "accepted": 0,
+                                                            "rejected": 0}
