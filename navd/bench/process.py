@@ -56,6 +56,11 @@ def daemon_config(sc: ScenarioParams, ep: Endpoints, *, mode: str = "enhanced",
         lat, lon, _ = LocalFrame(o.lat_deg, o.lon_deg, o.alt_m).to_geodetic(
             st.north_m, st.east_m, 0.0)
         usbl["beacon"] = {"lat_deg": float(lat), "lon_deg": float(lon), "depth_m": st.down_m}
+    fusion: dict[str, Any] = {"mode": mode, "lever_arm_dvl_m": list(sc.lever_arms.dvl_m),
+                              "lever_arm_usbl_m": list(sc.lever_arms.usbl_m)}
+    if sc.usbl.mode == "relay":  # a moored surface station: its position is surveyed too
+        st = sc.station
+        fusion["usbl_station_ned_m"] = [st.north_m, st.east_m, st.down_m]
     return {
         "devices": {
             "imu": {"port": ep.imu_port, "baudrate": 115200,
@@ -69,8 +74,7 @@ def daemon_config(sc: ScenarioParams, ep: Endpoints, *, mode: str = "enhanced",
         },
         "origin": {"lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "height_m": o.alt_m},
         "loop": {"rate_hz": loop_hz},
-        "fusion": {"mode": mode, "lever_arm_dvl_m": list(sc.lever_arms.dvl_m),
-                   "lever_arm_usbl_m": list(sc.lever_arms.usbl_m)},
+        "fusion": fusion,
         "outputs": [
             {"type": "nmea_udp", "host": "127.0.0.1", "port": ep.nmea_port, "rate_hz": nmea_hz,
              "profile": "strict"},
