@@ -163,7 +163,8 @@ class DaemonProcess:
     """``python -m navd run --config FILE`` as a child; reaped (``kill`` on error paths)."""
 
     def __init__(self, config: str | Path, log_path: str | Path,
-                 env: dict[str, str] | None = None) -> None:
+                 env: dict[str, str] | None = None, cpus: set[int] | None = None) -> None:
+        self.cpus = cpus  #: CPUs the daemon may run on (None: any)
         self.config = Path(config)
         self.log_path = Path(log_path)
         self.env = env
@@ -195,7 +196,13 @@ class DaemonProcess:
         with open(self.log_path, "ab") as log:
             self.proc = await asyncio.create_subprocess_exec(
                 *self.command(), stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                env=env, preexec_fn=_die_with_parent)
+                env=env, preexec_fn=self._preexec)
+
+    def _preexec(self) -> None:
+        _die_with_parent()
+        if self.cpus:
+            with contextlib.suppress(OSError, AttributeError):
+                os.sched_setaffinity(0, self.cpus)
 
     @property
     def running(self) -> bool:

@@ -158,9 +158,13 @@ def table(r: dict[str, Any]) -> str:
               f"({_fmt(d.get('stop_s'), '.2f')} s)"]
     m = r.get("machine") or {}
     if m.get("probe_ran"):
-        lines += ["", "machine (a probe that sleeps 3 ms at a time"
-                  f"{', real-time priority' if m['realtime'] else ', normal priority'}: "
-                  "stalls are wake-ups that came late, for every process)",
+        cpus = m.get("daemon_cpus") or []
+        where = (f"daemon alone on CPU {','.join(map(str, cpus))}, the simulated devices on the "
+                 "others; " if cpus else "")
+        lines += ["", f"machine ({where}a probe that sleeps 2 ms at a time"
+                  f"{', real-time priority' if m['realtime'] else ', normal priority'}"
+                  f"{' on the daemon' + chr(39) + 's CPU' if cpus else ''}: "
+                  "stalls are wake-ups that came late, for every process there)",
                   f"  stalls   {m['stalls_over_10ms']} over 10 ms, {m['stalls_over_40ms']} over "
                   f"40 ms, longest {_fmt(m['longest_ms'], '.0f')} ms"]
     lines += ["", "devices (bytes written; read = the daemon's <dev>_bytes_rx counter; dropped = "

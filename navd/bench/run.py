@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
+import os
 import shutil
 import tempfile
 from collections.abc import Awaitable, Callable
@@ -75,6 +76,9 @@ class BenchOptions:
     faults: list[FaultSpec] | None = None  # fault schedule (navd.bench.faults)
     baseline: dict[str, Any] | None = None  # a no-fault report to compare accuracy with
     disk_mb: int = 64  # size of the recorder's tmpfs when a disk_full fault is scheduled
+    #: give the daemon a CPU of its own (``cpu_split``): on the vehicle the devices are
+    #: hardware, not processes competing with navd for its computer's cores
+    isolate_daemon: bool = True
 
 
 @dataclass
@@ -126,6 +130,17 @@ async def _until(aw: Awaitable[Any], daemon: DaemonProcess, timeout_s: float, wh
                      f"the daemon's log ends:\n{daemon.log_tail()}")
 
 
+def cpu_split() -> tuple[set[int], set[int]] | None:
+    """(the daemon's CPU, the bench's CPUs): the highest-numbered CPU this process may
+    use for the daemon (and the stall probe, which watches that CPU), the rest for the
+    simulated devices and the bench; None with fewer than two CPUs."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
+    return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
+
+
 async def run_bench(opts: BenchOptions) -> BenchRun:
     """Run the bench once (see the module docstring)."""
     tmp = None
@@ -135,14 +150,22 @@ async def run_bench(opts: BenchOptions) -> BenchRun:
     else:
         workdir = Path(opts.workdir)
         workdir.mkdir(parents=True, exist_ok=True)
+    split = cpu_split() if opts.isolate_daemon else None
+    before = os.sched_getaffinity(0) if split else None
     try:
-        return await _run(opts, workdir)
+        if split:
+            os.sched_setaffinity(0, split[1])
+        return await _run(opts, workdir, split)
     finally:
+        if before is not None:
+            with contextlib.suppress(OSError):
+                os.sched_setaffinity(0, before)
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
+async def _run(opts: BenchOptions, workdir: Path,
+               split: tuple[set[int], set[int]] | None = None) -> BenchRun:
     res = _sim(opts)
     clock = SimClock(opts.time_scale)
     imu = ImuDevice(workdir / "imu", clock, res)
@@ -154,10 +177,10 @@ async def _run(opts: BenchOptions, workdir: Path) -> BenchRun:
     rec_dir = workdir / "recordings"
     rec_dir.mkdir(exist_ok=True)
     cfg_path = workdir / "navd.yaml"
-    daemon = DaemonProcess(cfg_path, workdir / "navd.log")
+    daemon = DaemonProcess(cfg_path, workdir / "navd.log", cpus=split[0] if split else None)
     run = BenchRun(opts, workdir, res, clock, devices, listener, daemon, cfg_path, rec_dir)
     tasks: list[asyncio.Task[Any]] = []
-    probe = StallProbe()
+    probe = StallProbe(cpus=split[0] if split else None)
     disk = DiskFiller(rec_dir, opts.disk_mb) if opts.faults else None
     try:
         if disk is not None and any(f.kind == "disk_full" for f in opts.faults or []):
@@ -260,7 +283,7 @@ def build_report(run: BenchRun) -> dict[str, Any]:
                    "exit_code": run.daemon.exit_code, "stop_s": run.daemon.stop_s},
         "devices": {n: d.summary() for n, d in run.devices.items()},
         "daemon_bytes_rx": _bytes_rx(lst.json.last),
-        "machine": run.stalls.summary(),
+        "machine": {**run.stalls.summary(), "daemon_cpus": sorted(run.daemon.cpus or [])},
         "forwarded_nmea": lst.forwarded,
     }
     r["targets"] = rep.targets(r, opts.loop_hz)

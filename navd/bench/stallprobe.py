@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import os
 import signal
 import sys
 from dataclasses import dataclass, field
@@ -85,16 +86,23 @@ class Stalls:
 class StallProbe:
     """Run the probe child alongside a bench run (``start``, then ``stop`` -> ``Stalls``)."""
 
-    def __init__(self, period_s: float = 0.003, threshold_s: float = 0.005,
-                 limit: int = 100_000, priority: int = 10) -> None:
+    def __init__(self, period_s: float = 0.002, threshold_s: float = 0.002,
+                 limit: int = 100_000, priority: int = 10, cpus: set[int] | None = None) -> None:
         self._args = [str(period_s), str(threshold_s), str(limit), str(priority)]
         self._proc: asyncio.subprocess.Process | None = None
+        self.cpus = cpus  #: the CPUs to watch (a virtual CPU can stall on its own)
+
+    def _preexec(self) -> None:
+        if self.cpus:
+            with contextlib.suppress(OSError, AttributeError):
+                os.sched_setaffinity(0, self.cpus)
 
     async def start(self) -> None:
         """Spawn the probe and wait until it runs."""
         self._proc = await asyncio.create_subprocess_exec(
             sys.executable, "-c", _PROBE, *self._args, stdin=asyncio.subprocess.DEVNULL,
-            stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.DEVNULL)
+            stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.DEVNULL,
+            preexec_fn=self._preexec)
         assert self._proc.stdout is not None
         async with asyncio.timeout(10):
             await self._proc.stdout.readline()

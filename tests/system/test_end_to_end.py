@@ -199,3 +199,21 @@ def test_replay_reproduces_the_live_solution(relay_run: tuple[BenchRun, Any],
     assert valid > 0.4 * len(live.t)
     assert matched > 0.9 * valid, (matched, valid)  # every epoch the log covers
     assert diffs == 0, f"{diffs} of {matched} epochs differ (worst {worst:.4f} m, first {first})"
+
+
+def test_daemon_has_a_cpu_of_its_own_and_the_machine_is_watched(
+        relay_run: tuple[BenchRun, Any]) -> None:
+    import os
+
+    from navd.bench.run import cpu_split
+
+    m = relay_run[0].report["machine"]
+    assert m["probe_ran"]
+    assert m["wakes"] > 1000  # 2 ms sleeps over the whole run
+    split = cpu_split()
+    if split is None:
+        assert m["daemon_cpus"] == []
+    else:
+        assert set(m["daemon_cpus"]) == split[0]
+        assert not split[0] & split[1]
+        assert os.sched_getaffinity(0) == split[0] | split[1]  # the bench gave its CPUs back
