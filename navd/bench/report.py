@@ -18,6 +18,7 @@ import numpy as np
 
 from navd.bench.clock import SimClock
 from navd.bench.outputs import JsonEpochs, NmeaSentences
+from navd.bench.stallprobe import Stalls
 from navd.evaluation.metrics import TruthTrack, position_metrics, velocity_errors, yaw_errors
 from navd.sim.truth import Truth
 
@@ -62,18 +63,27 @@ def accuracy(truth: Truth, epochs: JsonEpochs, clock: SimClock,
             "mean_yaw_error_deg": _f(float(np.mean(np.abs(yerr)))) if yerr.size else None}
 
 
-def latencies_ms(writes: list[float], epochs: JsonEpochs,
-                 window: tuple[float, float]) -> np.ndarray:
-    """DVL write -> first JSON output using it, ms, for writes inside ``window`` (host time)."""
+def latencies_ms(writes: list[float], epochs: JsonEpochs, window: tuple[float, float],
+                 sent: bool = False, stalls: Stalls | None = None) -> np.ndarray:
+    """DVL write -> first JSON output using it, ms, for writes inside ``window`` (host time).
+
+    To its arrival at the bench by default; with ``sent``, to the moment the daemon sent
+    it (its ``t_emit`` counter), less the machine stalls of ``stalls`` in between (the
+    daemon's own share: ``navd.bench.stallprobe``).
+    """
     w = np.asarray([x for x in writes if window[0] <= x <= window[1]], dtype=float)
     if not w.size or not len(epochs):
         return np.empty(0)
     rx = np.asarray(epochs.dvl_last_rx, dtype=float)
-    recv = np.asarray(epochs.t_recv, dtype=float)
+    out = np.asarray(epochs.t_emit if sent else epochs.t_recv, dtype=float)
     rx = np.fmax.accumulate(np.where(np.isfinite(rx), rx, -np.inf))
     j = np.searchsorted(rx, w, side="left")  # first epoch with dvl_last_rx >= write time
-    ok = j < len(rx)
-    return (recv[j[ok]] - w[ok]) * 1e3
+    ok = (j < len(rx))
+    ok[ok] &= np.isfinite(out[j[ok]])
+    lat = out[j[ok]] - w[ok]
+    if stalls is not None:
+        lat = lat - np.array([stalls.overlap(a, a + d) for a, d in zip(w[ok], lat, strict=True)])
+    return lat * 1e3
 
 
 def percentiles(x: np.ndarray) -> dict[str, Any]:
@@ -103,7 +113,10 @@ def rates(nmea: NmeaSentences, epochs: JsonEpochs, window: tuple[float, float]
 
 def targets(report: dict[str, Any], loop_hz: float) -> dict[str, Any]:
     """Each target with its measured value and whether it was met."""
-    d, lat = report["daemon"], report["latency_ms"]
+    d, lat = report["daemon"], report.get("latency_net_ms") or report["latency_ms"]
+    basis = "sent, net of machine stalls"
+    if not lat.get("n"):  # no real-time probe (or no t_emit): by arrival
+        lat, basis = report["latency_ms"], "arrival at the bench"
     lat_limit = 1e3 / loop_hz + LATENCY_MARGIN_MS
 
     def check(value: float | None, limit: float) -> dict[str, Any]:
@@ -112,7 +125,7 @@ def targets(report: dict[str, Any], loop_hz: float) -> dict[str, Any]:
 
     return {"cpu_percent": check(d.get("cpu_percent"), CPU_TARGET_PCT),
             "vmrss_mb": check(d.get("vmrss_mb"), RSS_TARGET_MB),
-            "latency_p99_ms": check(lat.get("p99"), lat_limit)}
+            "latency_p99_ms": {**check(lat.get("p99"), lat_limit), "basis": basis}}
 
 
 def _fmt(x: Any, spec: str = ".2f") -> str:
@@ -146,8 +159,12 @@ def table(r: dict[str, Any]) -> str:
               f"  NMEA parse failures {r['nmea_parse_failures']} "
               f"of {r['nmea_sentences']} sentences"]
     lines += ["", f"latency DVL report -> JSON output (ms, n={lat['n']})",
-              f"  p50 {_fmt(lat['p50'])}  p95 {_fmt(lat['p95'])}  p99 {_fmt(lat['p99'])}  "
-              f"max {_fmt(lat['max'])}"]
+              f"  by arrival at the bench   p50 {_fmt(lat['p50'])}  p95 {_fmt(lat['p95'])}  "
+              f"p99 {_fmt(lat['p99'])}  max {_fmt(lat['max'])}"]
+    net = r.get("latency_net_ms") or {}
+    if net.get("n"):
+        lines.append(f"  sent, net of machine stalls p50 {_fmt(net['p50'])}  p95 "
+                     f"{_fmt(net['p95'])}  p99 {_fmt(net['p99'])}  max {_fmt(net['max'])}")
     lines += ["", "daemon",
               f"  CPU      {_fmt(d.get('cpu_percent'))} % of one core "
               f"(user {_fmt(d.get('cpu_user_percent'))} %, over "
@@ -177,5 +194,6 @@ def table(r: dict[str, Any]) -> str:
     lines += ["", "targets"]
     for name, t in r["targets"].items():
         verdict = {True: "OK", False: "MISSED", None: "n/a"}[t["ok"]]
-        lines.append(f"  {name:15s} {_fmt(t['value']):>8s} <= {t['limit']:g}   {verdict}")
+        basis = f"   ({t['basis']})" if t.get("basis") else ""
+        lines.append(f"  {name:15s} {_fmt(t['value']):>8s} <= {t['limit']:g}   {verdict}{basis}")
     return "\n".join(lines)

@@ -277,6 +277,9 @@ def build_report(run: BenchRun) -> dict[str, Any]:
         "nmea_parse_failures": lst.nmea.parse_failures,
         "json_epochs": len(lst.json),
         "latency_ms": rep.percentiles(lat),
+        "latency_net_ms": rep.percentiles(rep.latencies_ms(
+            dvl.report_writes, lst.json, (a.t, b.t - 0.2), sent=True, stalls=run.stalls)
+            if run.stalls.realtime else np.empty(0)),
         "daemon": {"cpu_percent": cpu_percent(a, b), "cpu_user_percent": user_percent(a, b),
                    "cpu_window_s": b.t - a.t,
                    "vmrss_mb": b.vmrss_kb / 1024, "vmhwm_mb": b.vmhwm_kb / 1024,

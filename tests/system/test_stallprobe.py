@@ -71,3 +71,21 @@ def test_the_probe_runs_and_sees_a_stopped_process() -> None:
 
     s = asyncio.run(main())
     assert s.summary()["stalls_over_40ms"] >= 1
+
+
+def test_latency_net_of_stalls_uses_the_send_time_and_subtracts_the_stall() -> None:
+    from navd.bench.report import latencies_ms
+
+    # DVL written at 1.000 s and 2.000 s; the epochs that first used them were sent at
+    # 1.015 s and 2.110 s (a 100 ms machine stall at 2.005 s), received 1 ms later
+    class E(SimpleNamespace):
+        def __len__(self) -> int:
+            return len(self.t_emit)
+
+    e = E(dvl_last_rx=[0.5, 1.001, 2.002], t_emit=[0.9, 1.015, 2.110],
+          t_recv=[0.901, 1.016, 2.111])
+    stall = Stalls(np.array([2.005]), np.array([0.1]), realtime=True, ran=True)
+    arrival = latencies_ms([1.0, 2.0], e, (0.0, 10.0))
+    assert arrival == pytest.approx([16.0, 111.0])
+    net = latencies_ms([1.0, 2.0], e, (0.0, 10.0), sent=True, stalls=stall)
+    assert net == pytest.approx([15.0, 10.0])
