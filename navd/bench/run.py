@@ -180,7 +180,7 @@ async def _run(opts: BenchOptions, workdir: Path,
     daemon = DaemonProcess(cfg_path, workdir / "navd.log", cpus=split[0] if split else None)
     run = BenchRun(opts, workdir, res, clock, devices, listener, daemon, cfg_path, rec_dir)
     tasks: list[asyncio.Task[Any]] = []
-    probe = StallProbe(cpus=split[0] if split else None)
+    probe: StallProbe | None = None
     disk = DiskFiller(rec_dir, opts.disk_mb) if opts.faults else None
     try:
         if disk is not None and any(f.kind == "disk_full" for f in opts.faults or []):
@@ -192,8 +192,9 @@ async def _run(opts: BenchOptions, workdir: Path,
                        listener.nmea_port, listener.json_port, str(rec_dir))
         write_config(daemon_config(res.scenario, ep, mode=opts.mode, loop_hz=opts.loop_hz,
                                    nmea_hz=opts.nmea_hz, json_hz=opts.json_hz), cfg_path)
-        await probe.start()
         await daemon.start()
+        probe = StallProbe(cpus=split[0] if split else None, watch_pid=daemon.pid)
+        await probe.start()
         await _until(clock.wait_started(), daemon, opts.startup_timeout_s,
                      "the daemon to configure the IMU (GoToMeasurement)")
         sim_end = opts.duration_s * opts.time_scale
@@ -232,7 +233,8 @@ async def _run(opts: BenchOptions, workdir: Path,
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await t
         daemon.kill()
-        probe.kill()
+        if probe is not None:
+            probe.kill()
         if daemon.proc is not None and daemon.proc.returncode is None:
             with contextlib.suppress(Exception):
                 await asyncio.wait_for(daemon.proc.wait(), 5)
@@ -259,6 +261,15 @@ async def _wait_all_read(run: BenchRun, timeout_s: float = 3.0) -> None:
                 lambda doc: all(_bytes_rx(doc)[n] >= written[n] for n in written))
 
 
+def _cpu_net(run: BenchRun, a: ProcSample, b: ProcSample) -> float | None:
+    """The daemon's CPU % less what it was charged for machine stalls (None without a
+    real-time probe watching it)."""
+    s = run.stalls
+    if not s.realtime or b.t <= a.t:
+        return None
+    return max(0.0, b.cpu_s - a.cpu_s - s.charged_within(a.t, b.t)) / (b.t - a.t) * 100.0
+
+
 def build_report(run: BenchRun) -> dict[str, Any]:
     """The JSON-able report of a finished run."""
     opts, clock, lst = run.options, run.clock, run.listener
@@ -281,6 +292,7 @@ def build_report(run: BenchRun) -> dict[str, Any]:
             dvl.report_writes, lst.json, (a.t, b.t - 0.2), sent=True, stalls=run.stalls)
             if run.stalls.realtime else np.empty(0)),
         "daemon": {"cpu_percent": cpu_percent(a, b), "cpu_user_percent": user_percent(a, b),
+                   "cpu_net_percent": _cpu_net(run, a, b),
                    "cpu_window_s": b.t - a.t,
                    "vmrss_mb": b.vmrss_kb / 1024, "vmhwm_mb": b.vmhwm_kb / 1024,
                    "exit_code": run.daemon.exit_code, "stop_s": run.daemon.stop_s},

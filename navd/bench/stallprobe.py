@@ -32,17 +32,33 @@ try:
     realtime = True
 except (OSError, AttributeError):
     realtime = False
+fd = -1
+if len(sys.argv) > 5:  # a process whose CPU time the stalls may have been charged to
+    try:
+        fd = os.open("/proc/%d/schedstat" % int(sys.argv[5]), os.O_RDONLY)
+    except OSError:
+        fd = -1
+def runtime():
+    try:
+        return int(os.pread(fd, 64, 0).split()[0]) / 1e9
+    except (OSError, ValueError, IndexError):
+        return None
 stop = []
 signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
 print("ready", flush=True)
 stalls, wakes, prev = [], 0, time.monotonic()
+rt_prev = runtime() if fd >= 0 else None
 while not stop:
     time.sleep(period)
     now = time.monotonic()
+    rt = runtime() if fd >= 0 else None
     late = now - prev - period
     if late > threshold and len(stalls) < limit:
-        stalls.append((prev + period, late))
-    prev, wakes = now, wakes + 1
+        charged = 0.0
+        if rt is not None and rt_prev is not None:  # at most what it ran beyond one period
+            charged = min(late, max(0.0, rt - rt_prev - period))
+        stalls.append((prev + period, late, charged))
+    prev, wakes, rt_prev = now, wakes + 1, rt
 print(json.dumps({"realtime": realtime, "wakes": wakes, "stalls": stalls}), flush=True)
 """
 
@@ -53,6 +69,9 @@ class Stalls:
 
     start: np.ndarray = field(default_factory=lambda: np.zeros(0))
     duration: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: of each stall, the CPU time the watched process was charged for it (s): the
+    #: guest counts a stopped virtual CPU's time to whatever was running on it
+    charged: np.ndarray = field(default_factory=lambda: np.zeros(0))
     realtime: bool = False
     wakes: int = 0
     ran: bool = False
@@ -72,6 +91,13 @@ class Stalls:
         sel = (self.start + self.duration >= a) & (self.start <= b)
         return float(self.duration[sel].max()) if sel.any() else 0.0
 
+    def charged_within(self, a: float, b: float) -> float:
+        """CPU seconds the watched process was charged for stalls that began in [a, b]."""
+        if not self.charged.size:
+            return 0.0
+        sel = (self.start >= a) & (self.start <= b)
+        return float(self.charged[sel].sum())
+
     def count(self, at_least_s: float) -> int:
         """How many stalls lasted ``at_least_s`` or more."""
         return int((self.duration >= at_least_s).sum())
@@ -87,8 +113,11 @@ class StallProbe:
     """Run the probe child alongside a bench run (``start``, then ``stop`` -> ``Stalls``)."""
 
     def __init__(self, period_s: float = 0.002, threshold_s: float = 0.002,
-                 limit: int = 100_000, priority: int = 10, cpus: set[int] | None = None) -> None:
+                 limit: int = 100_000, priority: int = 10, cpus: set[int] | None = None,
+                 watch_pid: int | None = None) -> None:
         self._args = [str(period_s), str(threshold_s), str(limit), str(priority)]
+        if watch_pid is not None:
+            self._args.append(str(watch_pid))
         self._proc: asyncio.subprocess.Process | None = None
         self.cpus = cpus  #: the CPUs to watch (a virtual CPU can stall on its own)
 
@@ -123,8 +152,9 @@ class StallProbe:
                 proc.kill()
             await proc.wait()
             return Stalls()
-        pairs = np.asarray(doc["stalls"], dtype=float).reshape(-1, 2)
-        return Stalls(pairs[:, 0], pairs[:, 1], bool(doc["realtime"]), int(doc["wakes"]), True)
+        rows = np.asarray(doc["stalls"], dtype=float).reshape(-1, 3)
+        return Stalls(rows[:, 0], rows[:, 1], rows[:, 2], bool(doc["realtime"]),
+                      int(doc["wakes"]), True)
 
     def kill(self) -> None:
         """Error paths: end the probe at once."""

@@ -217,3 +217,11 @@ def test_daemon_has_a_cpu_of_its_own_and_the_machine_is_watched(
         assert set(m["daemon_cpus"]) == split[0]
         assert not split[0] & split[1]
         assert os.sched_getaffinity(0) == split[0] | split[1]  # the bench gave its CPUs back
+
+
+def test_cpu_net_of_stalls_is_at_most_the_kernels_figure(relay_run: tuple[BenchRun, Any]) -> None:
+    d = relay_run[0].report["daemon"]
+    if relay_run[0].report["machine"]["realtime"]:
+        assert 0.0 <= d["cpu_net_percent"] <= d["cpu_percent"] + 1e-9
+    else:
+        assert d["cpu_net_percent"] is None
