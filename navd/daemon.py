@@ -196,7 +196,10 @@ class Daemon:
             with contextlib.suppress(ValueError):
                 gc.callbacks.remove(self._gc_timer)
         log.info("navd_stop", steps=self.steps, overruns=self.overruns,
-                 gc_max_pause_ms=round(self.gc_max_pause_ms, 2), gc_slow=self.gc_slow)
+                 gc_max_pause_ms=round(self.gc_max_pause_ms, 2), gc_slow=self.gc_slow,
+                 devices={name: {"bytes_rx": r.stats.bytes_rx,
+                                 "bytes_unrecorded": r.stats.bytes_unrecorded}
+                          for name, r in self.runners.items()})  # the final figures
         return code
 
     def _tame_gc(self) -> None:

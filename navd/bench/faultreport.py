@@ -209,12 +209,18 @@ def _missed(j: Any) -> int:
 
 def _bytes(run: Any, logs: dict[str, Any]) -> dict[str, Any]:
     counters = (run.listener.json.last or {}).get("counters") or {}
+    final = getattr(run, "final_devices", None) or {}
     out = {}
     for name, dev in run.devices.items():
         st = dev.port.stats
         recorded = logs["rx_bytes"][name]
-        unrecorded = int(counters.get(f"{name}_bytes_unrecorded") or 0)
-        read = int(counters.get(f"{name}_bytes_rx") or 0)
+        # the daemon's own final figures if it logged them (they include what it read
+        # after its last JSON epoch), else that epoch's counters
+        last = final.get(name) if isinstance(final.get(name), dict) else {
+            "bytes_unrecorded": counters.get(f"{name}_bytes_unrecorded"),
+            "bytes_rx": counters.get(f"{name}_bytes_rx")}
+        unrecorded = int(last.get("bytes_unrecorded") or 0)
+        read = int(last.get("bytes_rx") or 0)
         out[name] = {
             "written": st.bytes_written, "device": st.device_bytes, "injected": st.injected,
             "discarded_at_close": st.discarded_at_close, "daemon_read": read,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import math
 import os
 import shutil
@@ -99,6 +100,9 @@ class BenchRun:
     fault_records: list[FaultRecord] = field(default_factory=list)
     window: tuple[float, float] = (math.nan, math.nan)  # host time of the measured span
     stalls: Stalls = field(default_factory=Stalls)  # the machine's own stalls (stallprobe)
+    #: the daemon's own last word per device (``navd_stop`` log event): bytes read and not
+    #: recorded, after it read what its links still held at SIGTERM
+    final_devices: dict[str, Any] = field(default_factory=dict)
 
 
 def _sim(opts: BenchOptions) -> SimResult:
@@ -221,6 +225,7 @@ async def _run(opts: BenchOptions, workdir: Path,
         await _wait_all_read(run)
         await daemon.terminate(opts.stop_timeout_s)
         run.stalls = await probe.stop()
+        run.final_devices = _final_devices(daemon)
         run.window = (run.samples[0].t, run.samples[1].t)
         run.report = build_report(run)
         if opts.faults:
@@ -249,7 +254,20 @@ def _bytes_rx(doc: dict[str, Any] | None) -> dict[str, int]:
     return {n: int(c.get(f"{n}_bytes_rx") or 0) for n in ("imu", "dvl", "usbl")}
 
 
-async def _wait_all_read(run: BenchRun, timeout_s: float = 3.0) -> None:
+def _final_devices(daemon: DaemonProcess) -> dict[str, Any]:
+    """The ``devices`` of the daemon's ``navd_stop`` log event (JSON logs), or {}."""
+    for line in reversed(daemon.log_tail(20000).splitlines()):
+        if '"navd_stop"' in line:
+            try:
+                doc = json.loads(line)
+            except ValueError:
+                return {}
+            devices = doc.get("devices")
+            return devices if isinstance(devices, dict) else {}
+    return {}
+
+
+async def _wait_all_read(run: BenchRun, timeout_s: float = 10.0) -> None:
     """Until a JSON epoch shows the daemon has read every byte the devices wrote."""
     written = {n: d.port.stats.bytes_written - d.port.stats.discarded_at_close
                for n, d in run.devices.items()}

@@ -106,6 +106,10 @@ def test_every_fault_survived(fault_run: tuple[BenchRun, Any]) -> None:
 
 def test_no_byte_lost(fault_run: tuple[BenchRun, Any]) -> None:
     run, _ = fault_run
+    # the daemon's last word (after it read what its links held at SIGTERM) is what counts
+    assert set(run.final_devices) == {"imu", "dvl", "usbl"}
+    for name, d in run.final_devices.items():
+        assert d["bytes_rx"] == run.report["faults"]["bytes"][name]["daemon_read"]
     f = run.report["faults"]
     assert f["summary"]["bytes_lost"] == 0, f["bytes"]
     assert f["summary"]["rawlog_corrupt_records"] == 0
