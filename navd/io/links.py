@@ -5,10 +5,11 @@ reads to ``on_data(t_rx, data)`` with ``t_rx`` taken from the injected clock at
 the moment the event loop hands the bytes over (the earliest point Python can
 see them). ``closed`` resolves when the connection is lost.
 
-A link opened with a ``ReadGate`` is read at most once per gate release: after
-each chunk its transport stops reading until the fusion loop's next tick
-releases the gate, and what arrived meanwhile (two 100 Hz IMU frames per 50 Hz
-tick) is read in one go right after that tick. Every read then follows a wake-up
+A link opened with a ``ReadGate`` is read once per gate release: after a chunk
+that emptied the kernel's buffer (shorter than a full read) its transport stops
+reading until the fusion loop's next tick releases the gate, and what arrived
+meanwhile (two 100 Hz IMU frames per 50 Hz tick) is read in one go right after
+that tick. Every read then follows a wake-up
 the process makes anyway, so a 100 Hz device costs no wake-ups of its own (on a
 virtual machine one sleep-and-wake costs about 0.1 ms of CPU, more than decoding
 a frame). The price is up to one loop period of extra latency, which is why the
@@ -28,6 +29,8 @@ from dataclasses import dataclass
 from navd.clock import Clock
 
 OnData = Callable[[float, bytes], None]
+#: pyserial-asyncio-fast reads at most this many bytes a time (its ``_max_read_size``)
+FULL_READ = 1024
 
 
 class ReadGate:
@@ -70,7 +73,9 @@ class _LinkProtocol(asyncio.Protocol):
 
     def data_received(self, data: bytes) -> None:
         self._on_data(self._clock.now(), data)
-        if self._gate is not None and self.transport is not None:
+        # a full read means more is waiting: keep reading now, or a fast device would
+        # outrun one read per tick
+        if self._gate is not None and self.transport is not None and len(data) < FULL_READ:
             self._gate.hold(self.transport)  # type: ignore[arg-type]
 
     def eof_received(self) -> bool | None:

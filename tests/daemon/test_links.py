@@ -98,3 +98,31 @@ def test_a_gated_link_still_sees_its_device_go_away() -> None:
                     os.close(master)
 
     asyncio.run(main())
+
+
+def test_a_gated_link_keeps_reading_while_reads_come_back_full() -> None:
+    """More than one full read waiting at a release is all read then, not one per tick:
+    a device faster than 1 kB per tick must not fall behind."""
+    from navd.io.links import FULL_READ
+
+    async def main() -> None:
+        master, path = _pty()
+        gate = ReadGate()
+        chunks: list[bytes] = []
+        link = await serial_opener(path, 115200, gate)(MonotonicClock(),
+                                                      lambda t, d: chunks.append(d))
+        try:
+            os.write(master, b"x")
+            await _until(lambda: len(chunks) == 1)  # held now
+            blob = bytes(range(256)) * (3 * FULL_READ // 256 + 1)  # > 3 full reads
+            os.write(master, blob)
+            await asyncio.sleep(0.05)
+            gate.release()
+            await _until(lambda: sum(map(len, chunks)) == 1 + len(blob))
+            assert b"".join(chunks[1:]) == blob
+            assert gate.holds == 2  # held again only after the last, short read
+        finally:
+            link.close()
+            os.close(master)
+
+    asyncio.run(main())
