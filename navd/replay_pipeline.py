@@ -105,19 +105,13 @@ def _unpack_imu(state: tuple[bytes, bytes, bytes, bytes]) -> Iterator[tuple[int,
         ms = []
         for _ in range(n):
             f = flags[j]
-            if f == _HAS_ALL:
-                ms.append(new(cls, (v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
-                                    (v[k + 5], v[k + 6], v[k + 7]),
-                                    (v[k + 8], v[k + 9], v[k + 10]),
-                                    v[k + 11], v[k + 12], v[k + 13])))
-            else:
-                ms.append(new(cls, (
-                    v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
-                    (v[k + 5], v[k + 6], v[k + 7]) if f & _HAS_ACC else None,
-                    (v[k + 8], v[k + 9], v[k + 10]) if f & _HAS_MAG else None,
-                    v[k + 11] if f & _HAS_RPY else None,
-                    v[k + 12] if f & _HAS_RPY else None,
-                    v[k + 13] if f & _HAS_RPY else None)))
+            rpy = f & _HAS_RPY
+            ms.append(new(cls, (
+                v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
+                (v[k + 5], v[k + 6], v[k + 7]) if f & _HAS_ACC else None,
+                (v[k + 8], v[k + 9], v[k + 10]) if f & _HAS_MAG else None,
+                v[k + 11] if rpy else None, v[k + 12] if rpy else None,
+                v[k + 13] if rpy else None)))
             j += 1
             k += 14
         yield t, ms

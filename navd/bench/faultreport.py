@@ -68,30 +68,25 @@ def read_rawlogs(directory: Path) -> dict[str, Any]:
             "files": files, "corrupt_records": corrupt, "torn_tail_bytes": torn}
 
 
-def _max_gap(t: np.ndarray, lo: float, hi: float) -> float | None:
-    """Longest interval between consecutive times, over the samples in [lo, hi]."""
-    g = _gap_at(t, lo, hi)
+def _max_gap(t: np.ndarray, lo: float, hi: float, stalls: Stalls | None = None
+             ) -> float | None:
+    """Longest interval between consecutive times, over the samples in [lo, hi]; with
+    ``stalls``, each interval less the machine stalls inside it."""
+    g = _gap_at(t, lo, hi, stalls)
     return None if g is None else g[0]
 
 
-def _max_net_gap(t: np.ndarray, lo: float, hi: float, stalls: Stalls) -> float | None:
-    """Longest interval between consecutive times in [lo, hi], each interval less the
-    machine stalls inside it."""
+def _gap_at(t: np.ndarray, lo: float, hi: float, stalls: Stalls | None = None
+            ) -> tuple[float, float] | None:
+    """(longest interval, the time it started) over the samples in [lo, hi] (net of
+    ``stalls`` if given)."""
     sel = t[(t >= lo) & (t <= hi)]
     if sel.size < 2:
         return None
     d = np.diff(sel)
-    for i in np.flatnonzero(d > 0.005):
-        d[i] -= stalls.overlap(float(sel[i]), float(sel[i + 1]))
-    return float(d.max())
-
-
-def _gap_at(t: np.ndarray, lo: float, hi: float) -> tuple[float, float] | None:
-    """(longest interval, the time it started) over the samples in [lo, hi]."""
-    sel = t[(t >= lo) & (t <= hi)]
-    if sel.size < 2:
-        return None
-    d = np.diff(sel)
+    if stalls is not None:
+        for i in np.flatnonzero(d > 0.005):
+            d[i] -= stalls.overlap(float(sel[i]), float(sel[i + 1]))
     i = int(np.argmax(d))
     return float(d[i]), float(sel[i])
 
@@ -122,8 +117,8 @@ def gaps(run: Any, lo: float, hi: float) -> dict[str, float | None]:
         stalls = Stalls()
     return {"json_s": _max_gap(t_daemon, lo, hi), "json_recv_s": _max_gap(t_recv, lo, hi),
             "nmea_s": _max_gap(gga, lo, hi) if gga.size else None,
-            "json_net_s": _max_net_gap(t_daemon, lo, hi, stalls),
-            "nmea_net_s": _max_net_gap(gga, lo, hi, stalls) if gga.size else None,
+            "json_net_s": _max_gap(t_daemon, lo, hi, stalls),
+            "nmea_net_s": _max_gap(gga, lo, hi, stalls) if gga.size else None,
             "stall_s": stalls.longest(lo, hi)}
 
 

@@ -303,21 +303,26 @@ async def _usbl_outlier(ctx: FaultContext, rec: FaultRecord) -> None:
     await _with_transform(dev, move, rec)
 
 
-async def _usbl_foreign(ctx: FaultContext, rec: FaultRecord) -> None:
+async def _inject_edited_dat(ctx: FaultContext, rec: FaultRecord,
+                             edit: Callable[[seatrac.DatReceive], bytes | None]) -> None:
+    """After each real DAT frame of the fault's span, inject a copy made by ``edit``."""
     dev = ctx.devices["usbl"]
-    other = foreign_id(ctx.beacon_id, ctx.vehicle_id)
 
-    def extra(frame: bytes) -> bytes:  # each real DAT is followed by a foreign one
-        foreign = _relay_edit(frame, lambda m: _moved_fix(m, 150.0, -90.0, other))
-        if foreign is not frame and dev.inject(foreign):
-            rec.injected_bytes += len(foreign)
+    def extra(frame: bytes) -> bytes:
+        copy = _relay_edit(frame, edit)
+        if copy is not frame and dev.inject(copy):
+            rec.injected_bytes += len(copy)
         return frame
 
     await _with_transform(dev, extra, rec)
 
 
+async def _usbl_foreign(ctx: FaultContext, rec: FaultRecord) -> None:
+    other = foreign_id(ctx.beacon_id, ctx.vehicle_id)  # each real DAT, then a foreign one
+    await _inject_edited_dat(ctx, rec, lambda m: _moved_fix(m, 150.0, -90.0, other))
+
+
 async def _usbl_bad_navfix(ctx: FaultContext, rec: FaultRecord) -> None:
-    dev = ctx.devices["usbl"]
     from dataclasses import replace
 
     def bad(m: seatrac.DatReceive) -> bytes:
@@ -327,13 +332,7 @@ async def _usbl_bad_navfix(ctx: FaultContext, rec: FaultRecord) -> None:
             data = data[:-3]  # and sometimes short
         return seatrac.encode(replace(m, packet_data=bytes(data)))
 
-    def extra(frame: bytes) -> bytes:
-        junk = _relay_edit(frame, bad)
-        if junk is not frame and dev.inject(junk):
-            rec.injected_bytes += len(junk)
-        return frame
-
-    await _with_transform(dev, extra, rec)
+    await _inject_edited_dat(ctx, rec, bad)
 
 
 async def _ping_fault(ctx: FaultContext, rec: FaultRecord) -> None:

@@ -109,13 +109,18 @@ def sensor_entry(status: Any) -> dict[str, Any]:
 _PLAIN = (int, float, str, bool, type(None))
 
 
+def _f(v: Any) -> float | None:
+    """A solution field: the float if finite, else None (NaN: no position yet)."""
+    if type(v) is float:  # the common case: skip finite()'s conversions
+        return v if v - v == 0.0 else None
+    return None if v is None else finite(v)
+
+
 def _value(solution: Any, names: tuple[str, ...]) -> float | None:
     for name in names:
         v = getattr(solution, name, None)
         if v is not None:
-            if type(v) is float:  # the common case: skip finite()'s conversions
-                return v if v - v == 0.0 else None
-            return finite(v)
+            return _f(v)
     return None
 
 
@@ -127,11 +132,6 @@ def _plain_counters(base: Any) -> dict[str, Any]:
     return doc if isinstance(doc, dict) else {}
 
 
-def _f(v: Any) -> float | None:
-    """A solution field: the float if finite, else None (NaN: no position yet)."""
-    if type(v) is float:
-        return v if v - v == 0.0 else None
-    return None if v is None else finite(v)
 
 
 def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,

@@ -6,11 +6,12 @@ import asyncio
 import contextlib
 import os
 import tty
+from collections.abc import AsyncIterator
 
 import pytest
 
 from navd.clock import MonotonicClock
-from navd.io.links import ReadGate, serial_opener
+from navd.io.links import FULL_READ, Link, ReadGate, serial_opener
 
 pytestmark = pytest.mark.timeout(30)
 
@@ -21,81 +22,84 @@ async def _until(cond, timeout: float = 5.0) -> None:  # type: ignore[no-untyped
             await asyncio.sleep(0.005)
 
 
-def _pty() -> tuple[int, str]:
-    master, slave = os.openpty()
-    tty.setraw(slave)
-    path = os.ttyname(slave)
-    os.close(slave)
-    return master, path
+class _Pty:
+    """A raw pty whose slave a serial link opens; ``chunks``: ``(t_rx, data)`` it read."""
+
+    def __init__(self) -> None:
+        self.master, slave = os.openpty()
+        tty.setraw(slave)
+        self.path = os.ttyname(slave)
+        os.close(slave)
+        self.chunks: list[tuple[float, bytes]] = []
+
+    @property
+    def data(self) -> list[bytes]:
+        return [d for _, d in self.chunks]
+
+    def unplug(self) -> None:
+        os.close(self.master)
+        self.master = -1
+
+
+@contextlib.asynccontextmanager
+async def _link(gate: ReadGate | None = None) -> AsyncIterator[tuple[_Pty, Link]]:
+    """A link on a fresh pty, both closed at the end."""
+    pty = _Pty()
+    link = await serial_opener(pty.path, 115200, gate)(
+        MonotonicClock(), lambda t, d: pty.chunks.append((t, d)))
+    try:
+        yield pty, link
+    finally:
+        link.close()
+        if pty.master >= 0:
+            with contextlib.suppress(OSError):
+                os.close(pty.master)
 
 
 def test_gated_link_reads_what_arrived_in_one_go_at_each_release() -> None:
     async def main() -> None:
-        master, path = _pty()
         gate = ReadGate()
-        chunks: list[tuple[float, bytes]] = []
-        link = await serial_opener(path, 115200, gate)(MonotonicClock(),
-                                                      lambda t, d: chunks.append((t, d)))
-        try:
-            os.write(master, b"first")
-            await _until(lambda: len(chunks) == 1)
+        async with _link(gate) as (pty, _):
+            os.write(pty.master, b"first")
+            await _until(lambda: len(pty.chunks) == 1)
             assert gate.holds == 1  # the transport stopped reading after that chunk
-            os.write(master, b"second")
+            os.write(pty.master, b"second")
             await asyncio.sleep(0.05)
-            os.write(master, b"third")
+            os.write(pty.master, b"third")
             await asyncio.sleep(0.05)
-            assert len(chunks) == 1, "nothing may be read before the gate is released"
+            assert len(pty.chunks) == 1, "nothing may be read before the gate is released"
             t_release = MonotonicClock().now()
             gate.release()
-            await _until(lambda: len(chunks) == 2)
-            assert chunks[1][1] == b"secondthird"  # both writes, one read
-            assert chunks[1][0] >= t_release  # stamped when read, not when written
+            await _until(lambda: len(pty.chunks) == 2)
+            assert pty.chunks[1][1] == b"secondthird"  # both writes, one read
+            assert pty.chunks[1][0] >= t_release  # stamped when read, not when written
             assert gate.holds == 2
-        finally:
-            link.close()
-            os.close(master)
 
     asyncio.run(main())
 
 
 def test_ungated_link_reads_every_chunk_as_it_arrives() -> None:
     async def main() -> None:
-        master, path = _pty()
-        chunks: list[bytes] = []
-        link = await serial_opener(path, 115200)(MonotonicClock(), lambda t, d: chunks.append(d))
-        try:
+        async with _link() as (pty, _):
             for i, part in enumerate((b"a", b"b", b"c")):
-                os.write(master, part)
-                await _until(lambda want=i + 1: len(chunks) == want)
-            assert chunks == [b"a", b"b", b"c"]
-        finally:
-            link.close()
-            os.close(master)
+                os.write(pty.master, part)
+                await _until(lambda want=i + 1: len(pty.chunks) == want)
+            assert pty.data == [b"a", b"b", b"c"]
 
     asyncio.run(main())
 
 
 def test_a_gated_link_still_sees_its_device_go_away() -> None:
     async def main() -> None:
-        master, path = _pty()
         gate = ReadGate()
-        chunks: list[bytes] = []
-        link = await serial_opener(path, 115200, gate)(MonotonicClock(),
-                                                      lambda t, d: chunks.append(d))
-        try:
-            os.write(master, b"x")
-            await _until(lambda: chunks == [b"x"])
-            os.close(master)  # unplugged while the transport is held
-            master = -1
+        async with _link(gate) as (pty, link):
+            os.write(pty.master, b"x")
+            await _until(lambda: pty.data == [b"x"])
+            pty.unplug()  # while the transport is held
             gate.release()
             async with asyncio.timeout(5):
                 await link.wait_closed()
             gate.release()  # a closed transport is skipped, not resumed
-        finally:
-            link.close()
-            if master >= 0:
-                with contextlib.suppress(OSError):
-                    os.close(master)
 
     asyncio.run(main())
 
@@ -103,26 +107,18 @@ def test_a_gated_link_still_sees_its_device_go_away() -> None:
 def test_a_gated_link_keeps_reading_while_reads_come_back_full() -> None:
     """More than one full read waiting at a release is all read then, not one per tick:
     a device faster than 1 kB per tick must not fall behind."""
-    from navd.io.links import FULL_READ
 
     async def main() -> None:
-        master, path = _pty()
         gate = ReadGate()
-        chunks: list[bytes] = []
-        link = await serial_opener(path, 115200, gate)(MonotonicClock(),
-                                                      lambda t, d: chunks.append(d))
-        try:
-            os.write(master, b"x")
-            await _until(lambda: len(chunks) == 1)  # held now
+        async with _link(gate) as (pty, _):
+            os.write(pty.master, b"x")
+            await _until(lambda: len(pty.chunks) == 1)  # held now
             blob = bytes(range(256)) * (3 * FULL_READ // 256 + 1)  # > 3 full reads
-            os.write(master, blob)
+            os.write(pty.master, blob)
             await asyncio.sleep(0.05)
             gate.release()
-            await _until(lambda: sum(map(len, chunks)) == 1 + len(blob))
-            assert b"".join(chunks[1:]) == blob
+            await _until(lambda: sum(map(len, pty.data)) == 1 + len(blob))
+            assert b"".join(pty.data[1:]) == blob
             assert gate.holds == 2  # held again only after the last, short read
-        finally:
-            link.close()
-            os.close(master)
 
     asyncio.run(main())
