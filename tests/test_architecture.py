@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import ast
+import gc
 import sys
 from pathlib import Path
 
@@ -21,7 +22,14 @@ IO_MODULES = {"socket", "asyncio", "serial", "selectors", "time", "logging", "su
 
 
 def _imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text(), str(path))
+    # CPython 3.11 can fail an ast.parse with "AST constructor recursion depth mismatch"
+    # when a garbage collection inside it runs a finalizer that raises (python/cpython#106905):
+    # keep the collector out of the parse.
+    gc.disable()
+    try:
+        tree = ast.parse(path.read_text(), str(path))
+    finally:
+        gc.enable()
     out: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):

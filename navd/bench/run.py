@@ -239,7 +239,7 @@ async def _run(opts: BenchOptions, workdir: Path,
                 await t
         daemon.kill()
         if probe is not None:
-            probe.kill()
+            await probe.abort()
         if daemon.proc is not None and daemon.proc.returncode is None:
             with contextlib.suppress(Exception):
                 await asyncio.wait_for(daemon.proc.wait(), 5)

@@ -156,8 +156,16 @@ class StallProbe:
         return Stalls(rows[:, 0], rows[:, 1], rows[:, 2], bool(doc["realtime"]),
                       int(doc["wakes"]), True)
 
-    def kill(self) -> None:
-        """Error paths: end the probe at once."""
-        if self._proc is not None and self._proc.returncode is None:
+    async def abort(self) -> None:
+        """Error paths: end the probe at once, and reap it and its pipe."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        if proc.returncode is None:
             with contextlib.suppress(ProcessLookupError):
-                self._proc.kill()
+                proc.kill()
+        # Read the pipe to its end: an open pipe left behind when the event loop
+        # closes raises later, from the garbage collector, in unrelated code.
+        with contextlib.suppress(TimeoutError, OSError):
+            async with asyncio.timeout(5):
+                await proc.communicate()

@@ -122,7 +122,7 @@ def test_gpsd_decodes_our_nmea(gpsd: tuple[int, int]) -> None:
         finally:
             sender.cancel()
             pipe.terminate()
-            await pipe.wait()
+            await pipe.communicate()  # reads stdout to EOF, so its pipe closes with this loop
 
     try:
         first, second = asyncio.run(main())

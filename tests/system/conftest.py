@@ -100,7 +100,7 @@ async def _first_tpv(tcp_port: int, out: dict[str, Any], timeout_s: float = 20.0
     finally:
         if pipe.returncode is None:
             pipe.terminate()
-        await pipe.wait()
+        await pipe.communicate()  # reads stdout to EOF, so its pipe closes with this loop
 
 
 def _run(workdir: Path, **kw: Any) -> BenchRun:

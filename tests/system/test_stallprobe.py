@@ -89,3 +89,21 @@ def test_latency_net_of_stalls_uses_the_send_time_and_subtracts_the_stall() -> N
     assert arrival == pytest.approx([16.0, 111.0])
     net = latencies_ms([1.0, 2.0], e, (0.0, 10.0), sent=True, stalls=stall)
     assert net == pytest.approx([15.0, 10.0])
+
+
+def test_abort_reaps_the_probe_and_reads_its_pipe_to_the_end() -> None:
+    """An error path must not leave the probe's pipe open when the event loop closes."""
+
+    async def main() -> asyncio.subprocess.Process:
+        probe = StallProbe()
+        await probe.start()
+        proc = probe._proc
+        assert proc is not None
+        await probe.abort()
+        await probe.abort()  # twice is harmless
+        return proc
+
+    proc = asyncio.run(main())
+    assert proc.returncode is not None
+    assert proc.stdout is not None
+    assert proc.stdout.at_eof()
