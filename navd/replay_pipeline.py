@@ -17,6 +17,8 @@ decode. Floats pass through ``array('d')`` bit for bit.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import math
 import multiprocessing as mp
 import pickle
@@ -30,6 +32,8 @@ from navd.sources import Sources
 
 CHUNK = 1 << 20
 BATCH = 4096
+#: pipe buffer asked for: about two batches (the default 64 KiB is a seventh of one)
+PIPE_BYTES = 1 << 20
 #: protocols decoded in the child
 CHILD_PROTOCOLS = frozenset({"xsens", "waterlinked"})
 _NAN = math.nan
@@ -168,12 +172,19 @@ def _worker(path: str, conn: Any) -> None:
         conn.close()
 
 
+def _widen(fd: int) -> None:
+    """Give the pipe room for whole batches (Linux ``F_SETPIPE_SZ``; best effort)."""
+    with contextlib.suppress(OSError, AttributeError):
+        fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+
+
 class Pipeline:
     """Start the child at once (before any thread exists); iterate its records."""
 
     def __init__(self, path: str, reader: RawLogReader) -> None:
         ctx = mp.get_context("spawn")
         self._conn, child_conn = ctx.Pipe(duplex=False)
+        _widen(self._conn.fileno())
         self._proc = ctx.Process(target=_worker, args=(path, child_conn), daemon=True,
                                  name="navd-replay-decoder")
         self._proc.start()

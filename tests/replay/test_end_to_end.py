@@ -194,3 +194,19 @@ def test_progress_bar_on_stderr(run_dir, capsys):
     assert stats.data_records > 0
     assert stats.log_duration_s == pytest.approx(DURATION_S, abs=1.0)
     assert "replay" in capsys.readouterr().err  # tqdm's description
+
+
+def test_the_replay_pipe_holds_whole_batches() -> None:
+    """The child's batches (about 460 kB) must fit in the pipe: through the default
+    64 KiB one, the two processes took turns to sleep and wake (the full lawnmower
+    took 13-14 s; with this pipe 10-12 s, and the parent's waits 1.7 s -> 0.5 s)."""
+    import fcntl
+
+    from navd.rawlog import RawLogReader
+    from navd.replay_pipeline import PIPE_BYTES, Pipeline
+
+    pipe = Pipeline("/nonexistent.navdlog", RawLogReader())
+    try:
+        assert fcntl.fcntl(pipe._conn.fileno(), fcntl.F_GETPIPE_SZ) >= PIPE_BYTES
+    finally:
+        pipe.close()
