@@ -159,56 +159,57 @@ class XsensSource:
         """One decoded message -> ``ImuSample`` or None (not data, or no gyro)."""
         if type(msg) is not MTData2:
             return None
-        gyr = acc = mag = quat = euler = stf = None
-        for p in msg.packets:  # the hot path of a replay: one type test per packet
-            tp = type(p)
-            if tp is RateOfTurn:
-                gyr = (p.gyr_x_radps, -p.gyr_y_radps, -p.gyr_z_radps)
-            elif tp is Acceleration:
-                acc = (p.acc_x_mps2, -p.acc_y_mps2, -p.acc_z_mps2)
-            elif tp is Quaternion:
-                quat = p
-            elif tp is MagneticField:
-                mag = (p.mag_x_au, -p.mag_y_au, -p.mag_z_au)
-            elif tp is SampleTimeFine:
-                stf = p.ticks
-            elif tp is EulerAngles:
-                euler = p
+        # the hot path of a replay: the fields' values, no packet objects
+        gyr, acc, quat, mag, stf, euler = msg.pick(_IMU_PACKETS)
         if gyr is None:
             self.dropped += 1
             return None
+        g = gyr[0]
+        gyr = (g[0], -g[1], -g[2])
+        if acc is not None:
+            a = acc[0]
+            acc = (a[0], -a[1], -a[2])
+        if mag is not None:
+            b = mag[0]
+            mag = (b[0], -b[1], -b[2])
         t = t_rx
         if stf is not None:
-            device_t = self._ticks.update(stf) / TICKS_PER_SECOND
+            device_t = self._ticks.update(stf[0][0]) / TICKS_PER_SECOND
             if self.clock.update(device_t, t_rx) is not None:
                 t = device_t + self.clock.offset_s  # type: ignore[operator]
                 if t > t_rx:
                     t = t_rx
         if quat is not None:
-            if quat.xdi & 0xC:
-                r, p_, y = _quat_rpy(quat)
+            q, xdi = quat
+            if xdi & 0xC:
+                r, p_, y = _quat_rpy(q, xdi)
             else:
-                r, p_, y = quat_enu_flu_to_rpy(quat.q0, quat.q1, quat.q2, quat.q3)
+                r, p_, y = quat_enu_flu_to_rpy(q[0], q[1], q[2], q[3])
         elif euler is not None:
-            r, p_, y = _euler_rpy(euler)
+            r, p_, y = _euler_rpy(*euler)
         else:
             return ImuSample(t, t_rx, gyr, acc, mag)
         return ImuSample(t, t_rx, gyr, acc, mag, r, p_, y)
 
 
-def _quat_rpy(q: Quaternion) -> tuple[float, float, float]:
+#: what ``XsensSource.convert`` takes from an MTData2, in its unpacking order
+_IMU_PACKETS = (RateOfTurn, Acceleration, Quaternion, MagneticField, SampleTimeFine, EulerAngles)
+
+
+def _quat_rpy(q: tuple[float, ...], xdi: int) -> tuple[float, float, float]:
     """Orientation with NED or NWU coordinate bits (not navd's default; numpy path).
 
     NED: the quaternion is taken as FRD -> NED already. NWU (sensor FLU):
     ``C_b^n = D R D`` with ``D = diag(1, -1, -1)`` (NWU -> NED and FLU -> FRD).
     """
-    R = quat_to_dcm((q.q0, q.q1, q.q2, q.q3))
-    return euler_from_dcm(R if (q.xdi & 0xC) == Coord.NED else T_FLU_FRD @ R @ T_FLU_FRD)
+    R = quat_to_dcm(q)
+    return euler_from_dcm(R if (xdi & 0xC) == Coord.NED else T_FLU_FRD @ R @ T_FLU_FRD)
 
 
-def _euler_rpy(e: EulerAngles) -> tuple[float, float, float]:
-    r, p, y = e.roll_deg * _DEG, e.pitch_deg * _DEG, e.yaw_deg * _DEG
-    if (e.xdi & 0xC) == Coord.NED:
+def _euler_rpy(e: tuple[float, ...], xdi: int) -> tuple[float, float, float]:
+    """EulerAngles (roll, pitch, yaw in degrees, wire order) -> NED/FRD radians."""
+    r, p, y = e[0] * _DEG, e[1] * _DEG, e[2] * _DEG
+    if (xdi & 0xC) == Coord.NED:
         return r, p, y % _TWO_PI
     return euler_enu_to_ned(r, p, y)
 

@@ -15,16 +15,14 @@ from collections.abc import Iterable, Iterator
 from drivers._core import DecodeStats, FrameError, ReceiveBuffer
 from drivers.xsens import mids
 from drivers.xsens.framing import build_frame
-from drivers.xsens.messages import DECODERS, Message, MTData2, Unknown, _Msg
-from drivers.xsens.mtdata2 import decode_payload
+from drivers.xsens.messages import DECODERS, Message, MTData2, Unknown
+from drivers.xsens.mtdata2 import unpack_payload
 
 #: Default bound of the receive buffer; feed at most this minus one frame per drain.
 MAX_BUFFER = 256 * 1024
 _COMPACT_AT = 32 * 1024
-# Parsed MTData2 skip __init__ (h11's ``_parsed=True``): new object + two slot stores.
-_new = object.__new__
-_set_packets = MTData2.__dict__["packets"].__set__
-_set_bid = _Msg.__dict__["bid"].__set__
+# Parsed MTData2 skip __init__ (h11's ``_parsed=True``) and build their packets lazily.
+_parsed = MTData2.parsed
 
 
 class Decoder:
@@ -118,14 +116,11 @@ class Decoder:
         self._pos = end
         bid, mid = buf[pos + 1], buf[pos + 2]
         if mid == mids.MTDATA2:
-            packets = decode_payload(buf, pos + head, length)
-            if packets is None:
+            got = unpack_payload(buf, pos + head, length)
+            if got is None:
                 return self._error("malformed", end - pos, "MTData2 packet overruns payload")
             self.stats.messages += 1
-            msg = _new(MTData2)
-            _set_packets(msg, packets)
-            _set_bid(msg, bid)
-            return msg  # type: ignore[no-any-return]
+            return _parsed(bid, got[0], got[1])
         data = bytes(buf[pos + head : end - 1])
         dec = DECODERS.get(mid)
         msg = Unknown(mid, bid, data) if dec is None else dec(bid, data)

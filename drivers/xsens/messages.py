@@ -1,4 +1,5 @@
-"""Xbus messages: one frozen, slotted dataclass per message (notes §2, LLCP §5.3).
+"""Xbus messages: one frozen, slotted dataclass per message (notes §2, LLCP §5.3);
+``MTData2`` behaves the same but is written by hand, to build its packets lazily.
 
 Every modelled message carries ``bid`` (keyword, default 0xFF "master device",
 LLCP p.13) and a class attribute ``MID``; ``payload()`` gives its DATA bytes.
@@ -12,13 +13,13 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import FrozenInstanceError, dataclass, field
 from typing import Any, ClassVar, TypeVar
 
 from drivers.xsens import mids
 from drivers.xsens.build import ahrs_packets
-from drivers.xsens.mtdata2 import XDI_NAMES, encode_payload, packet_json
-from drivers.xsens.packet_base import Packet
+from drivers.xsens.mtdata2 import CONVERT, XDI_NAMES, encode_payload, packet_json
+from drivers.xsens.packet_base import Packet, value_names
 
 P = TypeVar("P", bound=Packet)
 
@@ -300,16 +301,63 @@ class Error(_Msg):
                 "extra": bytes(self.extra).hex()}
 
 
-@dataclass(frozen=True, slots=True)
 class MTData2(_Msg):
     """MTData2 (0x36): measurement data packets in wire order (LLCP p.46).
 
     Build one from packets, ``MTData2((PacketCounter(1), Quaternion(1, 0, 0, 0)))``, or
     from values with :meth:`from_values` (see :func:`drivers.xsens.build.ahrs_packets`).
+
+    Frozen and compared like the other (dataclass) messages, but written by hand so
+    that a decoded one builds its packet objects only when ``packets`` is first read:
+    a reader that wants a few fields takes them with :meth:`pick` from the unpacked
+    values (the IMU path of every replay: 100 frames a second of the log).
     """
 
-    packets: tuple[Packet, ...]
+    __slots__ = ("_lazy", "_packets")
     MID: ClassVar[int] = mids.MTDATA2
+    __match_args__ = ("packets",)
+
+    def __init__(self, packets: tuple[Packet, ...], *, bid: int = mids.BID_MASTER) -> None:
+        _set_bid(self, bid)
+        _set_packets(self, packets)
+        _set_lazy(self, None)
+
+    @classmethod
+    def parsed(cls, bid: int, layout: Any, values: tuple[Any, ...]) -> MTData2:
+        """A decoded message: ``layout.build(values)`` makes its packets when asked."""
+        msg = _new(cls)
+        _set_bid(msg, bid)
+        _set_packets(msg, None)
+        _set_lazy(msg, (layout, values))
+        return msg  # type: ignore[no-any-return]
+
+    @property
+    def packets(self) -> tuple[Packet, ...]:
+        """The packets, in wire order."""
+        p = self._packets
+        if p is None:
+            layout, values = self._lazy
+            p = layout.build(values)
+            _set_packets(self, p)
+        return p  # type: ignore[no-any-return]
+
+    def pick(self, classes: tuple[type[Packet], ...]) -> tuple[tuple[tuple[Any, ...], int] | None,
+                                                               ...]:
+        """``(values, xdi)`` of the first packet of each class in ``classes`` (None if
+        absent), without building packet objects when the message was decoded. The
+        values are in wire order (``value_names``); a packet in fixed-point precision
+        comes from its packet object (converted to float)."""
+        lazy = self._lazy
+        if lazy is not None:
+            out = lazy[0].pick(classes)(lazy[1])
+            if CONVERT not in out:
+                return out  # type: ignore[no-any-return]
+        items: list[Any] = []
+        for cls in classes:
+            p = self.get(cls)
+            items.append(None if p is None else
+                         (tuple(getattr(p, n) for n in value_names(cls)), p.xdi))
+        return tuple(items)
 
     @classmethod
     def from_values(cls, *, bid: int = mids.BID_MASTER, **values: Any) -> MTData2:
@@ -334,6 +382,37 @@ class MTData2(_Msg):
             out["bid"] = self.bid
         out["packets"] = [packet_json(p) for p in self.packets]
         return out
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return (self.bid, self.packets) == (other.bid, other.packets)  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((self.bid, self.packets))
+
+    def __repr__(self) -> str:
+        return f"MTData2(bid={self.bid!r}, packets={self.packets!r})"
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise FrozenInstanceError(f"cannot assign to field {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise FrozenInstanceError(f"cannot delete field {name!r}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_mtdata2, (self.packets, self.bid))
+
+
+def _mtdata2(packets: tuple[Packet, ...], bid: int) -> MTData2:
+    """Unpickle an MTData2 (its packets, never a decoder's layout)."""
+    return MTData2(packets, bid=bid)
+
+
+_new = object.__new__
+_set_bid = _Msg.__dict__["bid"].__set__
+_set_packets = MTData2.__dict__["_packets"].__set__
+_set_lazy = MTData2.__dict__["_lazy"].__set__
 
 
 Decode = Callable[[int, bytes], Message | None]

@@ -9,7 +9,8 @@ whole payload malformed (``decode_payload`` returns None).
 Speed: a payload's (XDI, SIZE) signature is compiled once into one ``struct.Struct``
 that unpacks headers and values together. The last layout seen for each payload
 length is tried first and confirmed by comparing the unpacked headers, so a
-repeated layout costs one ``unpack_from`` and one tuple compare.
+repeated layout costs one ``unpack_from`` and one tuple compare. The decoder keeps
+the unpacked values (``unpack_payload``) and builds packet objects only when asked.
 """
 
 from __future__ import annotations
@@ -144,9 +145,15 @@ def _compile_builder(plan: list[tuple[Any, Any, int, int, int]]) -> Callable[...
 
 
 class _Layout:
-    """A compiled payload signature: one Struct for headers and values together."""
+    """A compiled payload signature: one Struct for headers and values together.
 
-    __slots__ = ("build", "expected", "getter", "st")
+    ``pick(classes)`` gives a function ``vals -> ((values, xdi) | None, ...)``: the
+    raw values of the first packet of each class, for a reader that needs a few
+    fields and no packet objects (``MTData2.pick``): ``CONVERT`` for a packet whose
+    values need converting (fixed point), to be read from its packet object.
+    """
+
+    __slots__ = ("_picks", "_plan", "build", "expected", "getter", "st")
 
     def __init__(self, sig: tuple[tuple[int, int], ...]) -> None:
         fmt, plan, hdr_idx, expected = [">"], [], [], []
@@ -162,7 +169,37 @@ class _Layout:
         self.build = _compile_builder(plan)
         self.getter = itemgetter(*hdr_idx) if hdr_idx else None
         self.expected = tuple(expected)
+        self._plan = plan
+        self._picks: dict[tuple[type[Packet], ...], Callable[[tuple[Any, ...]], Any]] = {}
 
+    def pick(self, classes: tuple[type[Packet], ...]) -> Callable[[tuple[Any, ...]], Any]:
+        """The picker of ``classes`` for this layout (compiled once, then cached)."""
+        fn = self._picks.get(classes)
+        if fn is None:
+            fn = self._picks[classes] = _compile_picker(self._plan, classes)
+        return fn
+
+
+def _compile_picker(plan: list[tuple[Any, Any, int, int, int]],
+                    classes: tuple[type[Packet], ...]) -> Callable[[tuple[Any, ...]], Any]:
+    """Generate ``pick(vals) -> ((vals[a:b], xdi) | None, ...)``, one item per class."""
+    items = []
+    for want in classes:
+        hit = next(((a, b, xdi, conv) for cls, conv, xdi, a, b in plan if cls is want), None)
+        if hit is None:
+            items.append("None")
+        elif hit[3] is not None:  # its values need converting: from the packet object
+            items.append("CONVERT")
+        else:
+            items.append(f"(vals[{hit[0]}:{hit[1]}], {hit[2]})")
+    src = "def pick(vals):\n return (" + "".join(f"{i}, " for i in items) + ")"
+    ns: dict[str, Any] = {"CONVERT": CONVERT}
+    exec(src, ns)  # noqa: S102 -- source built from indices only
+    return ns["pick"]  # type: ignore[no-any-return]
+
+
+#: what a layout's picker gives for a packet whose values need converting
+CONVERT = object()
 
 _BY_LEN: dict[int, _Layout] = {}
 _BY_SIG: dict[tuple[tuple[int, int], ...], _Layout] = {}
@@ -183,13 +220,21 @@ def _signature(buf: bytes | bytearray, off: int, length: int) -> tuple[tuple[int
 def decode_payload(buf: bytes | bytearray, off: int = 0,
                    length: int | None = None) -> tuple[Packet, ...] | None:
     """Packets of the MTData2 payload ``buf[off:off+length]``; None if malformed."""
+    got = unpack_payload(buf, off, length)
+    return None if got is None else got[0].build(got[1])
+
+
+def unpack_payload(buf: bytes | bytearray, off: int = 0, length: int | None = None,
+                   ) -> tuple[_Layout, tuple[Any, ...]] | None:
+    """The payload's layout and its unpacked values, packets not built yet; None if
+    malformed. ``layout.build(values)`` gives the packets of ``decode_payload``."""
     if length is None:
         length = len(buf) - off
     lay = _BY_LEN.get(length)
     if lay is not None:
         vals = lay.st.unpack_from(buf, off)
         if lay.getter is None or lay.getter(vals) == lay.expected:
-            return lay.build(vals)
+            return lay, vals
     sig = _signature(buf, off, length)
     if sig is None:
         return None
@@ -201,7 +246,7 @@ def decode_payload(buf: bytes | bytearray, off: int = 0,
     if len(_BY_LEN) >= _MAX_CACHE:
         _BY_LEN.clear()
     _BY_LEN[length] = lay
-    return lay.build(lay.st.unpack_from(buf, off))
+    return lay, lay.st.unpack_from(buf, off)
 
 
 def _values(p: Packet) -> list[Any]:

@@ -11,6 +11,7 @@ import pytest
 from drivers._core import to_jsonable
 from drivers.xsens import (
     PACKET_TYPES,
+    Acceleration,
     Baudrate,
     Coord,
     Decoder,
@@ -34,6 +35,7 @@ from drivers.xsens import (
     Precision,
     ProductCode,
     Quaternion,
+    RateOfTurn,
     RawPacket,
     ReqBaudrate,
     ReqDID,
@@ -42,6 +44,7 @@ from drivers.xsens import (
     ReqProductCode,
     Reset,
     ResetAck,
+    SampleTimeFine,
     SetBaudrate,
     SetBaudrateAck,
     SetOutputConfiguration,
@@ -185,3 +188,39 @@ def test_error_and_outputconfig_json() -> None:
     assert js["entries"] == [{"xdi": "0x2010", "name": "Quaternion", "rate_hz": 100}]
     assert SetBaudrate(0x80).bps == 921_600
     assert Baudrate(0x99).bps is None
+
+
+@pytest.mark.parametrize("prec", list(Precision), ids=lambda p: p.name)
+def test_pick_gives_the_packets_values_without_building_them(prec: Precision) -> None:
+    """A decoded MTData2 builds its packets only when asked; ``pick`` reads the same
+    values (fixed point converted, like the packets) and ``None`` for absent ones."""
+    msg = MTData2.from_values(packet_counter=7, sample_time_fine=123456, quaternion=(
+        0.9238795325, 0.0, 0.0, 0.3826834324), acc=(0.01, -0.02, 9.81),
+        gyr=(0.001, 0.002, -0.003), precision=prec, coord=Coord.NED)
+    (got,) = decode_all(Decoder, [encode(msg)])
+    want = (Quaternion, SampleTimeFine, RateOfTurn, EulerAngles, Acceleration)
+    picked = got.pick(want)
+    assert got._packets is None or prec in (Precision.FP1220, Precision.FP1632)
+    for cls, item in zip(want, picked, strict=True):
+        p = got.get(cls)
+        if p is None:
+            assert item is None
+            continue
+        assert item == (tuple(getattr(p, n) for n in value_names(cls)), p.xdi)
+    assert got.pick(want) == MTData2(got.packets).pick(want)  # a built one agrees
+
+
+def test_a_decoded_mtdata2_is_frozen_hashable_and_pickles() -> None:
+    import pickle
+    from dataclasses import FrozenInstanceError
+
+    msg = MTData2.from_values(packet_counter=3, gyr=(0.1, 0.2, 0.3), bid=0x01)
+    (got,) = decode_all(Decoder, [encode(msg)])
+    with pytest.raises(FrozenInstanceError):
+        got.bid = 2  # type: ignore[misc]
+    with pytest.raises(FrozenInstanceError):
+        got._packets = ()  # type: ignore[misc]
+    assert pickle.loads(pickle.dumps(got)) == got
+    assert hash(got) == hash(MTData2(got.packets, bid=0x01))
+    assert got != MTData2(got.packets)  # another bid
+    assert repr(got).startswith("MTData2(bid=1, packets=(PacketCounter(")
