@@ -22,6 +22,7 @@ import fcntl
 import math
 import multiprocessing as mp
 import pickle
+import struct
 from array import array
 from collections.abc import Callable, Iterator
 from typing import Any, NamedTuple
@@ -39,6 +40,7 @@ CHILD_PROTOCOLS = frozenset({"xsens", "waterlinked"})
 _NAN = math.nan
 _HAS_ACC, _HAS_MAG, _HAS_RPY = 1, 2, 4
 _HAS_ALL = _HAS_ACC | _HAS_MAG | _HAS_RPY
+_FLOATS = 14  #: per packed sample: t, t_rx, gyro, accel, mag, roll, pitch, yaw
 
 
 class Predecoded(NamedTuple):
@@ -52,7 +54,7 @@ class Predecoded(NamedTuple):
 
 
 class _ImuPacker:
-    """IMU records of one batch as arrays: per record (t_ns, n), per sample 17 floats."""
+    """IMU records of one batch as arrays: per record (t_ns, n), per sample 14 floats."""
 
     def __init__(self) -> None:
         self.t_ns = array("q")
@@ -97,27 +99,26 @@ class _ImuPacker:
 
 
 def _unpack_imu(state: tuple[bytes, bytes, bytes, bytes]) -> Iterator[tuple[int, list[Any]]]:
-    t_ns, count, flags, values = (array("q"), array("H"), array("B"), array("d"))
+    t_ns, count, flags = array("q"), array("H"), array("B")
     t_ns.frombytes(state[0])
     count.frombytes(state[1])
     flags.frombytes(state[2])
-    values.frombytes(state[3])
-    v = values.tolist()
-    j = k = 0
+    rows = struct.iter_unpack(f"={_FLOATS}d", state[3])  # one 14-float tuple per sample
+    fl = iter(flags)
     new, cls = tuple.__new__, ImuSample  # without the Python-level __new__ (hot path)
     for t, n in zip(t_ns, count, strict=True):
         ms = []
         for _ in range(n):
-            f = flags[j]
+            f = next(fl)
+            v = next(rows)
+            if f == _HAS_ALL:  # the usual sample
+                ms.append(new(cls, (v[0], v[1], v[2:5], v[5:8], v[8:11], v[11], v[12], v[13])))
+                continue
             rpy = f & _HAS_RPY
             ms.append(new(cls, (
-                v[k], v[k + 1], (v[k + 2], v[k + 3], v[k + 4]),
-                (v[k + 5], v[k + 6], v[k + 7]) if f & _HAS_ACC else None,
-                (v[k + 8], v[k + 9], v[k + 10]) if f & _HAS_MAG else None,
-                v[k + 11] if rpy else None, v[k + 12] if rpy else None,
-                v[k + 13] if rpy else None)))
-            j += 1
-            k += 14
+                v[0], v[1], v[2:5], v[5:8] if f & _HAS_ACC else None,
+                v[8:11] if f & _HAS_MAG else None,
+                v[11] if rpy else None, v[12] if rpy else None, v[13] if rpy else None)))
         yield t, ms
 
 

@@ -210,3 +210,21 @@ def test_the_replay_pipe_holds_whole_batches() -> None:
         assert fcntl.fcntl(pipe._conn.fileno(), fcntl.F_GETPIPE_SZ) >= PIPE_BYTES
     finally:
         pipe.close()
+
+
+def test_imu_samples_cross_the_pipe_bit_for_bit() -> None:
+    """Packed and unpacked, every sample comes back equal, partial ones included."""
+    import math
+
+    from navd.measurements import ImuSample
+    from navd.replay_pipeline import _ImuPacker, _unpack_imu
+
+    full = ImuSample(1.25, 1.2501, (0.1, -0.2, 1e-300), (0.0, -9.81, 3.0), (0.4, 0.5, -0.6),
+                     0.01, -0.02, 2 * math.pi - 1e-12)
+    records = [(10, [full]), (20, [full._replace(accel_body_m_s2=None), full]),
+               (30, [full._replace(mag_body=None, roll_rad=None, pitch_rad=None, yaw_rad=None)]),
+               (40, [])]
+    packer = _ImuPacker()
+    for t_ns, ms in records:
+        packer.add(t_ns, ms)
+    assert list(_unpack_imu(packer.state())) == records
