@@ -207,13 +207,13 @@ class RawLogReader:
                 if not need:
                     _, kind, stream, flags, t_ns, length, hcrc = unpack_head(buf, pos)
                     kind_e = kinds.get(kind)
-                    # HCRC rejects a false MAGIC at once, whatever LEN it claims
-                    bad = (kind_e is None or length > MAX_PAYLOAD
-                           or crc32(mv[pos + 2 : pos + hsize - 2]) & 0xFFFF != hcrc)
+                    bad = kind_e is None or length > MAX_PAYLOAD
                     if not bad:
                         end = pos + hsize + length + csize
                         need = size < end
-                        if not need:
+                        if need:  # HCRC rejects a false MAGIC at once, whatever LEN it claims
+                            bad = crc32(mv[pos + 2 : pos + hsize - 2]) & 0xFFFF != hcrc
+                        else:  # the CRC-32 covers the header, HCRC included: one check
                             bad = crc32(mv[pos + 2 : end - csize]) & 0xFFFFFFFF != unpack_crc(
                                 buf, end - csize)[0]
                 if need and not bad:

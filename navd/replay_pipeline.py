@@ -127,45 +127,49 @@ def _worker(path: str, conn: Any) -> None:
     try:
         reader = RawLogReader()
         sources = Sources()
+        feed = sources.feed
         child: dict[int, str] = {}
-        child_proto: dict[int, str] = {}
+        xsens: set[int] = set()  # the child streams whose records are packed
         batch: list[Any] = []
         imu = _ImuPacker()
-        nbytes = 0
         sent_header = False
-        read = [0]
+        read = [0]  # bytes read since the last batch (the parent's progress bar)
+        data_kind, stream_kind = RecordKind.DATA, RecordKind.STREAM
         with open(path, "rb") as fh:
             for rec in iter_records(fh, reader,
                                     lambda n: read.__setitem__(0, read[0] + n), CHUNK):
-                nbytes, read[0] = nbytes + read[0], 0
-                if not sent_header:
-                    conn.send_bytes(pickle.dumps(("header", reader.header), 5))
-                    sent_header = True
                 kind = rec.kind
-                if kind is RecordKind.DATA:
-                    name = child.get(rec.stream)
+                if kind is data_kind:
+                    sid = rec.stream
+                    name = child.get(sid)
                     if name is not None and not rec.flags & FLAG_TX:
-                        ms = sources.feed(name, rec.t_ns / 1e9, rec.payload)
-                        if child_proto[rec.stream] == "xsens":
+                        ms = feed(name, rec.t_ns / 1e9, rec.payload)
+                        if sid in xsens:
                             imu.add(rec.t_ns, ms)
-                            rec = rec.stream  # placeholder: "the next packed IMU record"
+                            rec = sid  # placeholder: "the next packed IMU record"
                         else:
-                            rec = Predecoded(kind, rec.stream, rec.t_ns, ms, rec.flags)
-                elif kind is RecordKind.STREAM:
+                            rec = Predecoded(kind, sid, rec.t_ns, ms, rec.flags)
+                elif kind is stream_kind:
                     info = reader.streams.get(rec.stream)
                     if info is not None and info.protocol in CHILD_PROTOCOLS:
                         if info.name not in sources.streams:
                             sources.add_stream(info.name, info.protocol)
                         child[rec.stream] = info.name
-                        child_proto[rec.stream] = info.protocol
+                        if info.protocol == "xsens":
+                            xsens.add(rec.stream)
+                        else:
+                            xsens.discard(rec.stream)
                     else:
                         child.pop(rec.stream, None)
+                        xsens.discard(rec.stream)
+                if not sent_header:
+                    conn.send_bytes(pickle.dumps(("header", reader.header), 5))
+                    sent_header = True
                 batch.append(rec)
                 if len(batch) >= BATCH:
-                    conn.send_bytes(pickle.dumps(("batch", nbytes, batch, imu.state()), 5))
-                    batch, nbytes, imu = [], 0, _ImuPacker()
-        # the last chunk's size is reported after its records: count it here
-        conn.send_bytes(pickle.dumps(("batch", nbytes + read[0], batch, imu.state()), 5))
+                    conn.send_bytes(pickle.dumps(("batch", read[0], batch, imu.state()), 5))
+                    batch, read[0], imu = [], 0, _ImuPacker()
+        conn.send_bytes(pickle.dumps(("batch", read[0], batch, imu.state()), 5))
         conn.send_bytes(pickle.dumps(("end", reader.header, reader.stats, sources.streams), 5))
     except Exception as exc:  # reported to the parent, which raises it
         conn.send_bytes(pickle.dumps(("error", f"{type(exc).__name__}: {exc}"), 5))

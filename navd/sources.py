@@ -426,7 +426,7 @@ class StreamStats:
 class _Stream:
     """One stream's decoder and converter, with their bound methods (hot path)."""
 
-    __slots__ = ("convert", "decoder", "next_event", "receive", "source", "stats")
+    __slots__ = ("convert", "decoder", "next_event", "receive", "screened", "source", "stats")
 
     def __init__(self, decoder: Any, source: Any, protocol: str) -> None:
         self.decoder, self.source = decoder, source
@@ -434,6 +434,7 @@ class _Stream:
         self.next_event = decoder.next_event
         self.convert: Converter = source.convert
         self.stats = StreamStats(protocol)
+        self.screened = self.stats.screened_out
 
     def error(self, ev: FrameError) -> None:
         self.stats.decode_errors += 1
@@ -502,12 +503,12 @@ class Sources:
         out: list[Measurement] = []
         if ev is None:  # a read that ends inside a message
             return out
-        convert = st.convert
+        convert, screened = st.convert, st.screened
         while ev is not None:
             if type(ev) is FrameError:
                 st.error(ev)
             elif (m := convert(ev, t_rx)) is not None and (
-                    m := screen(m, st.stats.screened_out)) is not None:
+                    m := screen(m, screened)) is not None:
                 out.append(m)
             ev = nxt()
         st.stats.measurements += len(out)

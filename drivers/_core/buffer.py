@@ -51,6 +51,10 @@ class ReceiveBuffer:
         del self._buf[:n]
         return out
 
+    def discard(self, n: int) -> None:
+        """Remove the first ``n`` bytes (``consume`` without the copy)."""
+        del self._buf[:n]
+
     def find(self, sub: bytes | int, start: int = 0) -> int:
         """Index of ``sub`` at or after ``start``, or -1."""
         return self._buf.find(sub, start)

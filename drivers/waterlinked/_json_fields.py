@@ -93,10 +93,25 @@ TRANSDUCER: Final[Spec] = {
 }
 
 
+_TRANSDUCER_KEYS: Final = frozenset(TRANSDUCER)
+
+
+def _transducer(t: Any) -> Transducer:
+    """One beam; the usual object (the six keys, each of its JSON type) without the
+    table walk of ``build`` (the same result: four of these per DVL report)."""
+    if type(t) is dict and len(t) == 6 and t.keys() == _TRANSDUCER_KEYS:
+        i, vel, dist, rssi, nsd, ok = (t["id"], t["velocity"], t["distance"], t["rssi"],
+                                       t["nsd"], t["beam_valid"])
+        if (type(i) is int and type(vel) is float and type(dist) is float
+                and type(rssi) is float and type(nsd) is float and type(ok) is bool):
+            return Transducer(i, vel, dist, rssi, nsd, ok)
+    return build(Transducer, TRANSDUCER, _dict(t))  # type: ignore[no-any-return]
+
+
 def _transducers(v: Any) -> tuple[Transducer, ...]:
     if type(v) is not list:
         raise Invalid("transducers must be a list")
-    return tuple(build(Transducer, TRANSDUCER, _dict(t)) for t in v)
+    return tuple([_transducer(t) for t in v])
 
 
 #: Key order is the docs' example order (DOCS-JSON §3), used when encoding.

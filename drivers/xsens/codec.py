@@ -58,7 +58,7 @@ class Decoder:
 
     def _compact(self) -> None:
         if self._pos:
-            self._buf.consume(self._pos)
+            self._buf.discard(self._pos)
             self._pos = 0
 
     def _error(self, kind: str, skipped: int, detail: str = "") -> FrameError:

@@ -34,6 +34,8 @@ def test_buffer_stays_bounded_and_reports_dropped_bytes() -> None:
     assert bytes(buf) == b"456789AB"
     assert buf.consume(2) == b"45"
     assert buf.find(b"9") == 3
+    buf.discard(1)
+    assert bytes(buf) == b"789AB"
     assert not buf.eof
     buf.feed(b"")
     assert buf.eof

@@ -218,3 +218,21 @@ def test_serial_tolerance(data: bytes, expected: list[str]) -> None:
     assert kinds(decode_all(SerialDecoder, [data])) == expected
     assert kinds(assert_split_invariant(SerialDecoder, data)) == [
         k for k in expected if not k.startswith("!")]
+
+
+@pytest.mark.parametrize("beam", [
+    {"id": 1, "velocity": -0.0074, "distance": 12.42, "rssi": -37.0, "nsd": -95.0,
+     "beam_valid": True},
+    {"id": 0, "velocity": 0, "distance": -1, "rssi": -37.0, "nsd": -95.0, "beam_valid": False},
+    {"id": 2, "velocity": 0.1, "distance": 3.0, "beam_valid": True},
+    {"id": 3, "velocity": 0.1, "distance": 3.0, "rssi": None, "nsd": -95.0, "beam_valid": True},
+    {"id": 3, "velocity": 0.1, "distance": 3.0, "rssi": -1.0, "nsd": -95.0, "other": 1},
+], ids=["usual", "ints", "short", "null", "unknown-key"])
+def test_the_usual_beam_shortcut_decodes_as_the_table_does(beam: dict[str, object]) -> None:
+    from drivers.waterlinked._json_fields import TRANSDUCER, _transducer, build
+    from drivers.waterlinked.messages import Transducer
+
+    got = _transducer(dict(beam))
+    assert got == build(Transducer, TRANSDUCER, dict(beam))
+    assert type(got.velocity) is float
+    assert type(got.distance) is float
