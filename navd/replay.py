@@ -89,6 +89,9 @@ class FixedRateLoop:
         last = t_ns if inclusive else t_ns - 1
         if last < nxt:
             return []
+        if last < nxt + period and self.max_catchup != 0:  # one tick: the usual case
+            self.next_ns = nxt + period
+            return [nxt / 1e9]
         k0, k1 = (nxt - ph) // period, (last - ph) // period
         if self.max_catchup is not None and k1 - k0 + 1 > self.max_catchup:
             self.skipped += k1 - k0 + 1 - self.max_catchup
