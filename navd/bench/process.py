@@ -152,6 +152,13 @@ sys.exit(code)
 """
 
 
+def pin_to(cpus: set[int] | None) -> None:
+    """Run this process on ``cpus`` only (no-op for None or where unsupported)."""
+    if cpus:
+        with contextlib.suppress(OSError, AttributeError):
+            os.sched_setaffinity(0, cpus)
+
+
 def _die_with_parent() -> None:
     """In the child before exec: SIGTERM it if the bench dies, even by SIGKILL (Linux)."""
     with contextlib.suppress(OSError, AttributeError):
@@ -200,9 +207,7 @@ class DaemonProcess:
 
     def _preexec(self) -> None:
         _die_with_parent()
-        if self.cpus:
-            with contextlib.suppress(OSError, AttributeError):
-                os.sched_setaffinity(0, self.cpus)
+        pin_to(self.cpus)
 
     @property
     def running(self) -> bool:

@@ -17,12 +17,13 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-import os
 import signal
 import sys
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from navd.bench.process import pin_to
 
 _PROBE = """\
 import json, os, signal, sys, time
@@ -122,9 +123,7 @@ class StallProbe:
         self.cpus = cpus  #: the CPUs to watch (a virtual CPU can stall on its own)
 
     def _preexec(self) -> None:
-        if self.cpus:
-            with contextlib.suppress(OSError, AttributeError):
-                os.sched_setaffinity(0, self.cpus)
+        pin_to(self.cpus)
 
     async def start(self) -> None:
         """Spawn the probe and wait until it runs."""

@@ -143,11 +143,19 @@ def _fusion_config(cfg: Any, scen: dict[str, Any]) -> Any:
         fusion = dataclasses.replace(
             fusion, lever_arm_dvl_m=tuple(arms.get("dvl_m", fusion.lever_arm_dvl_m)),
             lever_arm_usbl_m=tuple(arms.get("usbl_m", fusion.lever_arm_usbl_m)))
-    st = scen.get("station")
-    if isinstance(st, dict):  # ... and its USBL station (relay: the centre of the fixes' ellipses)
-        fusion = dataclasses.replace(fusion, usbl_station_ned_m=tuple(
-            float(st.get(k, 0.0)) for k in ("north_m", "east_m", "down_m")))
+    station = _scenario_station(scen)
+    if station is not None:  # ... and its USBL station (relay: the centre of the fixes' ellipses)
+        fusion = dataclasses.replace(fusion, usbl_station_ned_m=station)
     return fusion
+
+
+def _scenario_station(scen: dict[str, Any]) -> Vec3 | None:
+    """The USBL station of a ``scenario.yaml`` in local NED (m), or None."""
+    st = scen.get("station")
+    if not isinstance(st, dict):
+        return None
+    return (float(st.get("north_m", 0.0)), float(st.get("east_m", 0.0)),
+            float(st.get("down_m", 0.0)))
 
 
 def _usbl(args: argparse.Namespace, cfg: Any, scen: dict[str, Any], header: dict[str, Any],
@@ -166,11 +174,7 @@ def _usbl(args: argparse.Namespace, cfg: Any, scen: dict[str, Any], header: dict
     recorded = extra.get("station_ned")
     if isinstance(recorded, list) and len(recorded) == 3:
         return mode, (float(recorded[0]), float(recorded[1]), float(recorded[2])), None
-    st = scen.get("station")
-    if isinstance(st, dict):
-        return mode, (float(st.get("north_m", 0.0)), float(st.get("east_m", 0.0)),
-                      float(st.get("down_m", 0.0))), None
-    return mode, None, None
+    return mode, _scenario_station(scen), None
 
 
 def _beacon_id(cfg: Any, scen: dict[str, Any], streams: dict[int, Any]) -> int | None:

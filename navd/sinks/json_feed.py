@@ -132,8 +132,6 @@ def _plain_counters(base: Any) -> dict[str, Any]:
     return doc if isinstance(doc, dict) else {}
 
 
-
-
 def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
                   counters: Mapping[str, Any] | None) -> dict[str, Any]:
     """``feed_document`` for the navigator's own ``NavSolution`` (the daemon's 50 Hz
