@@ -7,14 +7,16 @@ see them). ``closed`` resolves when the connection is lost.
 
 A link opened with a ``ReadGate`` is read once per gate release: after a chunk
 that emptied the kernel's buffer (shorter than a full read) its transport stops
-reading until the fusion loop's next tick releases the gate, and what arrived
-meanwhile (two 100 Hz IMU frames per 50 Hz tick) is read in one go right after
-that tick. Every read then follows a wake-up
-the process makes anyway, so a 100 Hz device costs no wake-ups of its own (on a
-virtual machine one sleep-and-wake costs about 0.1 ms of CPU, more than decoding
-a frame). The price is up to one loop period of extra latency, which is why the
-daemon gates the IMU and the USBL (timed by their device clocks or slow) and
-never the DVL (whose report-to-output latency is a target).
+reading, and at the fusion loop's next tick ``release`` reads what arrived
+meanwhile (two 100 Hz IMU frames per 50 Hz tick) straight from the serial
+port's non-blocking file descriptor, in the tick itself. A 100 Hz device then
+costs no wake-ups of its own and no event-loop round trip per tick (on a
+virtual machine one sleep-and-wake costs about 0.1-0.5 ms of CPU, more than
+decoding a frame). An error or end of file on that read is left to the
+transport: it resumes reading, meets the same condition and closes the link
+as it would ungated. The price is up to one loop period of extra latency,
+which is why the daemon gates the IMU and the USBL (timed by their device
+clocks or slow) and never the DVL (whose report-to-output latency is a target).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import asyncio
 import contextlib
 import errno
 import os
+import select
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
 
@@ -51,11 +54,40 @@ class ReadGate:
         self.holds += 1
 
     def release(self) -> None:
-        """Let every held transport read again (what is waiting is read at once)."""
+        """Read what every held transport has waiting, now (see the module doc)."""
         held, self._held = self._held, []
         for transport in held:
-            if not transport.is_closing():
-                transport.resume_reading()
+            if not transport.is_closing() and not self._read_now(transport):
+                transport.resume_reading()  # the transport meets the error itself
+
+    def _read_now(self, transport: asyncio.ReadTransport) -> bool:
+        """Hand ``transport``'s protocol what its serial port has waiting, read
+        straight from the non-blocking fd; False if the fd is not such a one or the
+        read met an error or end of file. Held again afterwards."""
+        fd = getattr(getattr(transport, "serial", None), "fd", None)
+        if type(fd) is not int or os.get_blocking(fd):
+            return False
+        protocol = transport.get_protocol()
+        while True:
+            try:
+                data = os.read(fd, FULL_READ)
+            except BlockingIOError:
+                break
+            except OSError:
+                return False
+            if not data:  # nothing waiting (a raw tty with VMIN 0 says so with b"")...
+                if select.select([fd], [], [], 0)[0]:
+                    return False  # ...unless it is "readable": hung up (as pyserial reads it)
+                break
+            try:
+                protocol.data_received(data)  # holds the transport again if short
+            except Exception:  # the protocol's bug: let the transport's own path see it
+                return False
+            if len(data) < FULL_READ or transport.is_closing():
+                return True
+        if transport not in self._held:  # nothing (more) waiting: stay held
+            self._held.append(transport)
+        return True
 
 
 class _LinkProtocol(asyncio.Protocol):

@@ -122,3 +122,26 @@ def test_a_gated_link_keeps_reading_while_reads_come_back_full() -> None:
             assert gate.holds == 2  # held again only after the last, short read
 
     asyncio.run(main())
+
+
+def test_a_release_reads_in_the_call_itself_and_an_idle_port_stays_held() -> None:
+    """The tick reads the held port's fd itself: what waited is delivered before
+    ``release`` returns (no event-loop round trip), and a release with nothing
+    waiting leaves the port held (no reader armed, so no wake-up of its own)."""
+
+    async def main() -> None:
+        gate = ReadGate()
+        async with _link(gate) as (pty, _):
+            os.write(pty.master, b"x")
+            await _until(lambda: len(pty.chunks) == 1)  # held now
+            gate.release()  # nothing waiting
+            assert gate.holds == 1
+            assert len(pty.chunks) == 1
+            os.write(pty.master, b"late")
+            await asyncio.sleep(0.05)
+            assert len(pty.chunks) == 1, "an idle release must not re-arm the reader"
+            gate.release()
+            assert pty.data == [b"x", b"late"]  # read during release(), synchronously
+            assert gate.holds == 2
+
+    asyncio.run(main())
