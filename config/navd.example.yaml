@@ -73,6 +73,7 @@ outputs:
     host: 127.0.0.1
     port: 27001
     rate_hz: 10
+    on_aiding: true             # also send the epoch that used a DVL report or USBL fix (low latency)
 
 recorder:
   enabled: true

@@ -174,11 +174,14 @@ class NmeaUdpOutput:
 
 @dataclass(frozen=True, slots=True)
 class JsonUdpOutput:
-    """One JSON datagram per epoch (status pages, loggers, ground station)."""
+    """One JSON datagram per epoch (status pages, loggers, ground station): at
+    ``rate_hz``, and with ``on_aiding`` also at each epoch that used a DVL report or
+    a USBL fix (``navd.sinks.json_feed``)."""
 
     host: str = "127.0.0.1"
     port: int = _num(27001, 1, 65535)
     rate_hz: float = _num(10.0, 0.1, 100.0)
+    on_aiding: bool = True
 
 
 OutputConfig = NmeaUdpOutput | JsonUdpOutput

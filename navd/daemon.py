@@ -273,9 +273,12 @@ class Daemon:
             try:
                 for m in queue.drain():
                     nav.add(m)
-                sol = nav.step(t_k)
+                nav.step(t_k, solution=False)
                 self.steps += 1
-                sinks.emit(sol, clock.now())
+                # the solution is built only for an epoch some output sends (about one
+                # tick in three at the default rates)
+                if sinks.wants(t_k, nav.aiding_taken()):
+                    sinks.emit(nav.solution(), clock.now())
             except Exception as exc:  # one bad epoch must not end navigation
                 self.loop_errors += 1
                 if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:

@@ -63,7 +63,8 @@ class Navigator:
         self._queue: deque[Measurement] = deque()
         self._last_rx = -math.inf
         self._sorted = True
-        self._t = -math.inf            # last step time
+        self._t = -math.inf            # latest step time
+        self._t_step = -math.inf       # the last step's time (``solution``)
         self._t0 = math.inf            # first step time (timeouts before any data)
         self._open: Seg = new_segment()
         self._t_acc: float | None = None   # motion integrated up to here
@@ -161,10 +162,26 @@ class Navigator:
             self._paper_epoch()
         if t > self._t:
             self._t = t
+        self._t_step = t
         self._fix_out = solution
         if not solution:
             return None
         return self._solution(t, self._open)
+
+    def solution(self) -> NavSolution | None:
+        """The last ``step``'s solution, built now: what ``step(t)`` would have returned,
+        for a caller that stepped with ``solution=False`` and only then found it needs
+        one (valid until the next ``add`` or ``step``). None before the first step."""
+        if self._t_step == -math.inf:
+            return None
+        self._fix_out = True
+        return self._solution(self._t_step, self._open)
+
+    def aiding_taken(self) -> int:
+        """DVL reports and USBL fixes fused or rejected so far (``SensorTable.aiding_taken``
+        of the next solution)."""
+        a, r = self._acc, self._rej
+        return a[1] + r[1] + a[2] + r[2]
 
     def predict(self, t: float) -> NavSolution:
         """The solution extrapolated to ``t`` (>= last step) without changing any state."""

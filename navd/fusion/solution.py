@@ -85,6 +85,12 @@ class SensorTable(Mapping[str, SensorStatus]):
     def __repr__(self) -> str:
         return f"SensorTable({dict(self)!r})"
 
+    def aiding_taken(self) -> int:
+        """DVL reports and USBL fixes fused or rejected so far, in all: it changes at
+        every epoch that used an aiding measurement."""
+        a, r = self._accepted, self._rejected
+        return a[1] + r[1] + a[2] + r[2]
+
     def rows(self) -> Iterator[tuple[str, str, int, int]]:
         """``(name, state, accepted, rejected)`` per sensor, without building objects."""
         return zip(SENSOR_NAMES, self._states, self._accepted, self._rejected, strict=True)

@@ -39,6 +39,9 @@ class Sink(Protocol):
         """Consider ``solution`` for output at time ``now``; never raises on I/O errors."""
         ...
 
+    # optional: ``wants(t, aiding_taken) -> bool``, True if ``emit`` would send for an
+    # epoch at ``t`` (``FanOut.wants``); a sink without it is always given the epoch
+
     def close(self) -> None:
         """Release sockets/files; idempotent."""
         ...
@@ -157,6 +160,10 @@ class RateGate:
         self.period = 1.0 / rate_hz
         self._next: float | None = None
 
+    def peek(self, now: float) -> bool:
+        """True if ``due(now)`` would be, without scheduling anything."""
+        return self._next is None or now >= self._next - 1e-9
+
     def due(self, now: float) -> bool:
         """True if an output is due at ``now`` (then the next slot is scheduled).
 
@@ -164,7 +171,7 @@ class RateGate:
         that scheduling jitter cannot make an output rate equal to the loop rate
         drop an epoch.
         """
-        if self._next is None or now >= self._next - 1e-9:
+        if self.peek(now):
             # Stay on the grid while on time; restart it after a stall.
             base = self._next if self._next is not None and now - self._next < self.period \
                 else now
@@ -179,6 +186,21 @@ class FanOut:
     def __init__(self, sinks: Iterable[Sink]) -> None:
         self.sinks = list(sinks)
         self.errors = 0
+
+    def wants(self, t: float, aiding_taken: int | None) -> bool:
+        """True if any sink would send an epoch at ``t`` whose solution has used
+        ``aiding_taken`` DVL reports and USBL fixes (the daemon builds the solution only
+        then). A sink without ``wants``, or one that raises, always wants it."""
+        for sink in self.sinks:
+            wants = getattr(sink, "wants", None)
+            if wants is None:
+                return True
+            try:
+                if wants(t, aiding_taken):
+                    return True
+            except Exception:
+                return True
+        return False
 
     def emit(self, solution: Any, now: float) -> None:
         """Emit to each sink in turn."""

@@ -3,7 +3,7 @@ ground stations and loggers (``nc -ul 27001`` shows it).
 
 Document (``"type": "navd.solution"``, ``"version": 1``)::
 
-    seq, t, utc
+    seq, trigger, t, utc   trigger: "rate" (the rate grid) or "aiding" (see below)
     position    lat_deg lon_deg north_m east_m down_m
     velocity    vn_m_s ve_m_s u_m_s v_m_s w_m_s (u/v/w: body frame)
     attitude    roll_deg pitch_deg yaw_deg yaw_std_deg
@@ -12,6 +12,11 @@ Document (``"type": "navd.solution"``, ``"version": 1``)::
     flags       names of the flags set, flags_value their integer
     sensors     {name: {"state": received|valid|waiting|rejected|..., ...details}}
     counters    the solution's counters plus this sink's own
+
+Datagrams go at ``rate_hz`` on the loop's grid and, with ``on_aiding`` (the
+default), also at every epoch that fused or rejected a DVL report or a USBL fix:
+a consumer sees the effect of a measurement one loop tick after it arrived, not
+up to a rate period later. Such extra epochs do not move the rate grid.
 
 Per-sensor states follow the aiding-sensor model of commercial INS (iXblue PHINS
 "algorithm status": RECEIVED / VALID / WAITING / REJECTED). Numbers that are not
@@ -133,7 +138,7 @@ def _plain_counters(base: Any) -> dict[str, Any]:
 
 
 def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
-                  counters: Mapping[str, Any] | None) -> dict[str, Any]:
+                  counters: Mapping[str, Any] | None, trigger: str) -> dict[str, Any]:
     """``feed_document`` for the navigator's own ``NavSolution`` (the daemon's 50 Hz
     path): the same document, read straight from the fields (tested equal)."""
     f = _f
@@ -154,7 +159,8 @@ def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
         table = ({str(k): sensor_entry(v) for k, v in sensors.items()}
                  if isinstance(sensors, Mapping) else {})
     return {
-        "type": "navd.solution", "version": 1, "seq": seq, "t": f(sol.t), "utc": utc_iso,
+        "type": "navd.solution", "version": 1, "seq": seq, "trigger": trigger, "t": f(sol.t),
+        "utc": utc_iso,
         "position": {"lat_deg": f(sol.lat_deg), "lon_deg": f(sol.lon_deg),
                      "north_m": f(sol.north_m), "east_m": f(sol.east_m),
                      "down_m": f(sol.down_m)},
@@ -170,12 +176,13 @@ def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
 
 
 def feed_document(solution: Any, seq: int, utc_iso: str | None = None,
-                  counters: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                  counters: Mapping[str, Any] | None = None, trigger: str = "rate",
+                  ) -> dict[str, Any]:
     """The JSON feed document for one epoch (see the module docstring)."""
     if type(solution) is NavSolution:
-        return _nav_document(solution, seq, utc_iso, counters)
+        return _nav_document(solution, seq, utc_iso, counters, trigger)
     doc: dict[str, Any] = {"type": "navd.solution", "version": 1, "seq": seq,
-                           "t": _value(solution, ("t",)), "utc": utc_iso}
+                           "trigger": trigger, "t": _value(solution, ("t",)), "utc": utc_iso}
     for group, items in _GROUPS.items():
         doc[group] = {out: _value(solution, names) for out, names in items}
     cov = doc["covariance"]
@@ -196,12 +203,33 @@ def feed_document(solution: Any, seq: int, utc_iso: str | None = None,
     return doc
 
 
+def aiding_taken(solution: Any) -> int | None:
+    """DVL reports and USBL fixes the solution has used (fused or rejected), in all;
+    None if it does not say."""
+    sensors = get(solution, "sensors", default=None)
+    if type(sensors) is SensorTable:
+        return sensors.aiding_taken()
+    if not isinstance(sensors, Mapping):
+        return None
+    total = 0
+    for name in ("dvl", "usbl"):
+        entry = sensors.get(name)
+        for attr in ("accepted", "rejected"):
+            n = getattr(entry, attr, None) if not isinstance(entry, Mapping) else entry.get(attr)
+            if isinstance(n, int):
+                total += n
+    return total
+
+
 class JsonUdpSink:
-    """The ``json_udp`` output: ``feed_document`` as one datagram at ``rate_hz``."""
+    """The ``json_udp`` output: ``feed_document`` as one datagram at ``rate_hz``, and at
+    each epoch that used an aiding measurement if ``on_aiding`` (module doc)."""
 
     def __init__(self, config: Any, predict: PredictFn | None = None, utc: UtcFn = utc_now,
                  sender: UdpSender | None = None) -> None:
         self.gate = RateGate(config.rate_hz)
+        self.on_aiding = bool(getattr(config, "on_aiding", False))
+        self._aiding: int | None = None  # aiding_taken() of the last datagram sent
         self.sender = sender or UdpSender([(config.host, config.port)])
         self._predict = predict
         self._utc = utc
@@ -215,7 +243,7 @@ class JsonUdpSink:
         """The sender's counters."""
         return self.sender.stats
 
-    def encode(self, solution: Any) -> bytes:
+    def encode(self, solution: Any, trigger: str = "rate") -> bytes:
         """The datagram for ``solution`` (also used by tests and a future HTTP page)."""
         stats = self.sender.stats
         # counters_source builds a fresh dict per call: extended here, not copied
@@ -224,16 +252,31 @@ class JsonUdpSink:
         extra["json_datagrams_sent"] = stats.datagrams_sent
         extra["json_send_errors"] = stats.send_errors
         doc = feed_document(solution, self.seq, self._utc().isoformat(timespec="milliseconds"),
-                            extra)
+                            extra, trigger)
         return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
 
+    def wants(self, t: float, aiding_taken: int | None = None) -> bool:
+        """True if ``emit`` would send for an epoch at ``t`` whose solution has used
+        ``aiding_taken`` aiding measurements (``FanOut.wants``)."""
+        return self.gate.peek(t) or (self.on_aiding and aiding_taken is not None
+                                     and aiding_taken != self._aiding)
+
     def emit(self, solution: Any, now: float) -> None:
-        """Send one datagram if due at ``now`` (the solution as it is; JSON is not a now-cast
-        unless ``predict`` is given)."""
+        """Send one datagram if due at ``now`` or, with ``on_aiding``, if ``solution``
+        used an aiding measurement since the last one (the solution as it is; JSON is
+        not a now-cast unless ``predict`` is given)."""
+        trigger = "rate"
         if not self.gate.due(epoch_time(solution, now)):
-            return
+            if not self.on_aiding:
+                return
+            taken = aiding_taken(solution)
+            if taken is None or taken == self._aiding:
+                return
+            self._aiding, trigger = taken, "aiding"
+        elif self.on_aiding:
+            self._aiding = aiding_taken(solution)
         sol = self._predict(now) if self._predict is not None else solution
-        self.sender.send([self.encode(sol)])
+        self.sender.send([self.encode(sol, trigger)])
         self.seq += 1
 
     def close(self) -> None:

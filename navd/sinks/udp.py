@@ -152,6 +152,10 @@ class NmeaUdpSink:
         """The sender's counters."""
         return self.sender.stats
 
+    def wants(self, t: float, aiding_taken: int | None = None) -> bool:
+        """True if a burst is due for an epoch at ``t`` (``FanOut.wants``)."""
+        return self.gate.peek(t)
+
     def emit(self, solution: Any, now: float) -> None:
         """Send a burst if one is due at ``now``."""
         if not self.gate.due(epoch_time(solution, now)):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import socket
 from collections.abc import Iterator
@@ -10,6 +11,7 @@ import pynmea2
 import pytest
 
 from navd.config import JsonUdpOutput, NmeaUdpOutput
+from navd.fusion.solution import SensorTable
 from navd.sinks import FanOut, RateGate, build_sinks
 from navd.sinks.base import flag_names, has_flag, predicted
 from navd.sinks.json_feed import JsonUdpSink, feed_document, sensor_entry
@@ -167,6 +169,38 @@ def test_json_sink_over_udp(receiver: socket.socket, solution: FakeSolution) -> 
     sink.close()
 
 
+def test_json_sink_also_sends_each_epoch_that_used_an_aiding_measurement(
+        receiver: socket.socket, solution: FakeSolution) -> None:
+    """``on_aiding``: the epoch that fused (or rejected) a DVL report or a USBL fix goes
+    out at once, marked ``"aiding"``; IMU samples do not count; the 1 Hz grid stays."""
+    cfg = JsonUdpOutput(host="127.0.0.1", port=receiver.getsockname()[1], rate_hz=1)
+
+    def at(t: float, dvl: int, usbl: int, imu: int = 0, dvl_rej: int = 0) -> FakeSolution:
+        table = SensorTable(("valid",) * 4, (imu, dvl, usbl, 0), (0, dvl_rej, 0, 0))
+        return dataclasses.replace(solution, t=t, sensors=table)
+
+    epochs = [at(0.0, 0, 0), at(0.02, 0, 0, imu=2), at(0.04, 1, 0), at(0.06, 1, 0, imu=6),
+              at(0.08, 1, 1), at(0.10, 1, 1, dvl_rej=1), at(0.12, 1, 1, dvl_rej=1),
+              at(1.0, 1, 1, dvl_rej=1)]
+    sink = JsonUdpSink(cfg, utc=lambda: UTC_T)
+    for sol in epochs:
+        sink.emit(sol, sol.t)
+    docs = [json.loads(d) for d in _recv_all(receiver, 5)]
+    assert [(d["t"], d["trigger"]) for d in docs] == [
+        (0.0, "rate"), (0.04, "aiding"), (0.08, "aiding"), (0.10, "aiding"), (1.0, "rate")]
+    assert docs[1]["sensors"]["dvl"]["accepted"] == 1
+    assert sink.seq == 5
+    sink.close()
+
+    plain = JsonUdpSink(dataclasses.replace(cfg, on_aiding=False), utc=lambda: UTC_T)
+    for sol in epochs:
+        plain.emit(sol, sol.t)
+    docs = [json.loads(d) for d in _recv_all(receiver, 2)]
+    assert [(d["t"], d["trigger"]) for d in docs] == [(0.0, "rate"), (1.0, "rate")]
+    assert plain.seq == 2
+    plain.close()
+
+
 def test_fanout_isolates_a_failing_sink(solution: FakeSolution) -> None:
     class Broken:
         closed = False
@@ -194,6 +228,45 @@ def test_fanout_isolates_a_failing_sink(solution: FakeSolution) -> None:
     assert fan.errors == 2
     fan.close()
     assert broken.closed
+
+
+def test_fanout_wants_an_epoch_when_any_sink_would_send_it(
+        receiver: socket.socket, solution: FakeSolution) -> None:
+    """The daemon builds a solution only if ``FanOut.wants`` it: exactly the epochs a
+    sink then sends, and always for a sink that cannot say (no ``wants``, or a bug)."""
+    port = receiver.getsockname()[1]
+    nmea = NmeaUdpSink(NmeaUdpOutput(host="127.0.0.1", port=port, rate_hz=10),
+                       utc=lambda: UTC_T)
+    js = JsonUdpSink(JsonUdpOutput(host="127.0.0.1", port=port, rate_hz=5), utc=lambda: UTC_T)
+    fan = FanOut([nmea, js])
+    table = SensorTable(("valid",) * 4, (50, 0, 0, 0), (0, 0, 0, 0))  # no aiding yet
+    sent: list[float] = []
+    for k in range(50):  # 1 s at 50 Hz: aiding counts unchanged
+        t = k / 50.0
+        if fan.wants(t, 0):
+            fan.emit(dataclasses.replace(solution, t=t, sensors=table), t)
+            sent.append(t)
+            assert not fan.wants(t, 0)  # the send scheduled each gate's next slot
+    assert sent == pytest.approx([k / 10.0 for k in range(10)])  # NMEA's 10 Hz grid
+    assert js.seq == 5  # and the JSON sink sent on its own 5 Hz one
+    assert not fan.wants(0.21, 0)
+    assert fan.wants(0.21, 7)  # the JSON sink's on_aiding: a new DVL/USBL count
+    fan.close()
+
+    class Opaque:
+        def emit(self, solution: object, now: float) -> None:
+            pass
+
+        def close(self) -> None:
+            pass
+
+    class Buggy(Opaque):
+        def wants(self, t: float, aiding_taken: int | None) -> bool:
+            raise RuntimeError("bug")
+
+    assert FanOut([Opaque()]).wants(0.21, 0)
+    assert FanOut([Buggy()]).wants(0.21, 0)
+    assert not FanOut([]).wants(0.21, 0)
 
 
 def test_build_sinks_from_config(receiver: socket.socket, solution: FakeSolution) -> None:

@@ -124,3 +124,58 @@ def test_fast_constructor_builds_an_ordinary_solution() -> None:
     again = type(s)(**dataclasses.asdict(s))
     assert again == s
     assert repr(again) == repr(s)
+
+
+
+def _same(a: object, b: object) -> bool:
+    """Equal, NaN equal to NaN (an enhanced solution has no position before alignment)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b
+
+
+@pytest.mark.parametrize("mode", ["paper", "enhanced"])
+def test_a_solution_built_after_a_bare_step_is_the_one_step_would_have_returned(
+        mode: str) -> None:
+    """The daemon steps with ``solution=False`` and builds ``solution()`` only for the
+    epochs an output sends (here a 10 Hz grid plus each epoch that fused or rejected
+    a DVL report or USBL fix). Those solutions equal the ones of a navigator that
+    built every epoch, but for one thing: a USBL fix taken on an epoch that was not
+    built (a fix buffered before the start-up consensus counts as neither fused nor
+    rejected) is reported on the next one that is, so no fix is lost from the output."""
+    run = make_run(seed=24, duration_s=60.0, outlier_prob=0.05, usbl_latency_s=1.0)
+    full = Navigator(FusionConfig(), mode, (0.0, 0.0, 0.0))
+    lazy = Navigator(FusionConfig(), mode, (0.0, 0.0, 0.0))
+    assert lazy.solution() is None  # before the first step
+    ms = iter(sorted(run.measurements, key=lambda m: m.t_rx))
+    nxt = next(ms, None)
+    fixes_full: list[tuple[float, float, float]] = []
+    fixes_lazy: list[tuple[float, float, float]] = []
+    built = taken_before = 0
+    for k in range(1, 60 * 50 + 1):
+        t = k / 50.0
+        while nxt is not None and nxt.t_rx <= t:
+            full.add(nxt)
+            lazy.add(nxt)
+            nxt = next(ms, None)
+        want = full.step(t)
+        assert lazy.step(t, solution=False) is None
+        taken = lazy.aiding_taken()
+        assert taken == want.sensors.aiding_taken()
+        if want.usbl_fix is not None:
+            fixes_full.append(want.usbl_fix)
+        if k % 5 == 0 or taken != taken_before:
+            got = lazy.solution()
+            assert got is not None
+            built += 1
+            for f in dataclasses.fields(got):
+                if f.name != "usbl_fix":
+                    assert _same(getattr(got, f.name), getattr(want, f.name)), (t, f.name)
+            if want.usbl_fix is not None:  # a fix counted on this epoch: reported on it
+                assert got.usbl_fix == want.usbl_fix
+            if got.usbl_fix is not None:
+                fixes_lazy.append(got.usbl_fix)
+        taken_before = taken
+    assert 600 < built < 3000
+    assert len(fixes_full) > 30
+    assert fixes_lazy == fixes_full  # every fix, in order, none twice
