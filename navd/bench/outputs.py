@@ -41,6 +41,8 @@ class JsonEpochs:
         default_factory=lambda: deque(maxlen=MAX_KEPT))
     seq: deque[int] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
     t_emit: deque[float] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
+    #: per epoch: sent on the rate grid (True) or for an aiding measurement (False)
+    on_grid: deque[bool] = field(default_factory=lambda: deque(maxlen=MAX_KEPT))
     last: dict[str, Any] | None = None
     bad: int = 0
 
@@ -177,6 +179,7 @@ class OutputListener:
         j.health.append(health)  # type: ignore[arg-type]
         j.seq.append(int(doc.get("seq") or 0))
         j.t_emit.append(_num(counters.get("t_emit")))
+        j.on_grid.append(doc.get("trigger", "rate") != "aiding")
         j.last = doc
         self.first_json.set()
         for pred, fut in list(self._waiters):

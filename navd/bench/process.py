@@ -159,7 +159,7 @@ def pin_to(cpus: set[int] | None) -> None:
             os.sched_setaffinity(0, cpus)
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     """In the child before exec: SIGTERM it if the bench dies, even by SIGKILL (Linux)."""
     with contextlib.suppress(OSError, AttributeError):
         libc = ctypes.CDLL(None, use_errno=True)
@@ -206,7 +206,7 @@ class DaemonProcess:
                 env=env, preexec_fn=self._preexec)
 
     def _preexec(self) -> None:
-        _die_with_parent()
+        die_with_parent()
         pin_to(self.cpus)
 
     @property

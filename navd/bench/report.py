@@ -97,18 +97,22 @@ def percentiles(x: np.ndarray) -> dict[str, Any]:
 
 def rates(nmea: NmeaSentences, epochs: JsonEpochs, window: tuple[float, float]
           ) -> dict[str, Any]:
-    """NMEA sentences/s by type and JSON epochs/s inside ``window`` (host time)."""
+    """NMEA sentences/s by type and JSON epochs/s inside ``window`` (host time): all
+    of them, and those sent on the rate grid (the others went for an aiding epoch)."""
     lo, hi = window
     span = hi - lo
     if span <= 0:
-        return {"nmea_hz": {}, "json_hz": None}
+        return {"nmea_hz": {}, "json_hz": None, "json_grid_hz": None}
     by: dict[str, int] = {}
     for t, kind in zip(nmea.t_recv, nmea.kinds, strict=True):
         if lo <= t < hi:
             by[kind] = by.get(kind, 0) + 1
-    n_json = int(np.count_nonzero((np.asarray(epochs.t_recv) >= lo)
-                                  & (np.asarray(epochs.t_recv) < hi)))
-    return {"nmea_hz": {k: by[k] / span for k in sorted(by)}, "json_hz": n_json / span}
+    t_recv = np.asarray(epochs.t_recv)
+    inside = (t_recv >= lo) & (t_recv < hi)
+    n_json = int(np.count_nonzero(inside))
+    n_grid = int(np.count_nonzero(inside & np.asarray(epochs.on_grid, dtype=bool)))
+    return {"nmea_hz": {k: by[k] / span for k in sorted(by)}, "json_hz": n_json / span,
+            "json_grid_hz": n_grid / span}
 
 
 def targets(report: dict[str, Any], loop_hz: float) -> dict[str, Any]:
@@ -158,7 +162,8 @@ def table(r: dict[str, Any]) -> str:
                      "accuracy is indicative only)")
     nmea = ", ".join(f"{k} {v:.1f}" for k, v in rt["nmea_hz"].items()) or "-"
     lines += ["", "output rates (per second)", f"  NMEA  {nmea}",
-              f"  JSON  {_fmt(rt['json_hz'], '.1f')} epochs",
+              f"  JSON  {_fmt(rt['json_hz'], '.1f')} epochs ({_fmt(rt.get('json_grid_hz'), '.1f')}"
+              " on the rate grid, the others at epochs that used a DVL report or USBL fix)",
               f"  NMEA parse failures {r['nmea_parse_failures']} "
               f"of {r['nmea_sentences']} sentences"]
     lines += ["", f"latency DVL report -> JSON output (ms, n={lat['n']})",
@@ -173,6 +178,9 @@ def table(r: dict[str, Any]) -> str:
               f"(user {_fmt(d.get('cpu_user_percent'))} %, over "
               f"{_fmt(d.get('cpu_window_s'), '.1f')} s after start-up); "
               f"{_fmt(d.get('cpu_net_percent'))} % net of machine stalls it was charged for",
+              f"  floor    {_fmt(d.get('idle_loop_cpu_percent'))} % for an empty asyncio loop "
+              f"ticking at the loop rate on the same CPU over the same span (what waking "
+              f"{r['loop_hz']:g} times a second costs here before any work)",
               f"  VmRSS    {_fmt(d.get('vmrss_mb'), '.1f')} MB   "
               f"VmHWM {_fmt(d.get('vmhwm_mb'), '.1f')} MB",
               f"  exit     {d.get('exit_code')} after SIGTERM "

@@ -33,6 +33,7 @@ from navd.bench.clock import SimClock
 from navd.bench.devices import DvlDevice, ImuDevice, UsblDevice, scaled_result, stop_all
 from navd.bench.faultreport import fault_report
 from navd.bench.faults import DiskFiller, FaultContext, FaultRecord, FaultSpec, run_schedule
+from navd.bench.idleloop import IdleLoop, IdleLoopResult
 from navd.bench.outputs import OutputListener
 from navd.bench.process import (
     DaemonProcess,
@@ -45,6 +46,7 @@ from navd.bench.process import (
     write_config,
 )
 from navd.bench.stallprobe import StallProbe, Stalls
+from navd.config import JsonUdpOutput
 from navd.errors import NavdError
 from navd.sim import SimResult, load_scenario, simulate
 
@@ -67,7 +69,9 @@ class BenchOptions:
     mode: str = "enhanced"
     loop_hz: float = 50.0
     nmea_hz: float = 10.0
-    json_hz: float | None = None  # JSON feed rate; default the loop rate (latency resolution)
+    #: the JSON feed's rate grid: the daemon's default (``JsonUdpOutput``), plus the
+    #: epochs that used a DVL report or USBL fix (``on_aiding``): the latency figure
+    json_hz: float | None = JsonUdpOutput().rate_hz
     overrides: dict[str, Any] = field(default_factory=dict)  # scenario overrides (dotted)
     workdir: Path | None = None  # kept after the run if given, else a temp dir
     startup_timeout_s: float = 30.0
@@ -103,6 +107,9 @@ class BenchRun:
     #: the daemon's own last word per device (``navd_stop`` log event): bytes read and not
     #: recorded, after it read what its links still held at SIGTERM
     final_devices: dict[str, Any] = field(default_factory=dict)
+    #: an empty asyncio loop ticking at the loop rate on the daemon's CPU over the same
+    #: span (``navd.bench.idleloop``): the machine's floor for the daemon's CPU figure
+    idle_loop: IdleLoopResult | None = None
 
 
 def _sim(opts: BenchOptions) -> SimResult:
@@ -185,6 +192,7 @@ async def _run(opts: BenchOptions, workdir: Path,
     run = BenchRun(opts, workdir, res, clock, devices, listener, daemon, cfg_path, rec_dir)
     tasks: list[asyncio.Task[Any]] = []
     probe: StallProbe | None = None
+    idle = IdleLoop(opts.loop_hz, split[0] if split else None)
     disk = DiskFiller(rec_dir, opts.disk_mb) if opts.faults else None
     try:
         if disk is not None and any(f.kind == "disk_full" for f in opts.faults or []):
@@ -218,8 +226,10 @@ async def _run(opts: BenchOptions, workdir: Path,
         settle = min(opts.settle_s, opts.duration_s / 4)
         await _until(clock.sleep_until(settle * opts.time_scale), daemon, settle + 5, "settling")
         run.samples.append(proc_sample(daemon.pid))
+        await idle.start()
         await _until(asyncio.gather(*tasks[:3]), daemon, opts.duration_s + 30, "the streams")
         run.samples.append(proc_sample(daemon.pid))
+        run.idle_loop = await idle.stop()
         for t in tasks[3:]:
             await _until(t, daemon, 60, t.get_name())
         await _wait_all_read(run)
@@ -238,6 +248,7 @@ async def _run(opts: BenchOptions, workdir: Path,
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await t
         daemon.kill()
+        await idle.stop()
         if probe is not None:
             await probe.abort()
         if daemon.proc is not None and daemon.proc.returncode is None:
@@ -312,6 +323,8 @@ def build_report(run: BenchRun) -> dict[str, Any]:
         "daemon": {"cpu_percent": cpu_percent(a, b), "cpu_user_percent": user_percent(a, b),
                    "cpu_net_percent": _cpu_net(run, a, b),
                    "cpu_window_s": b.t - a.t,
+                   "idle_loop_cpu_percent": run.idle_loop.cpu_percent if run.idle_loop
+                   else None,
                    "vmrss_mb": b.vmrss_kb / 1024, "vmhwm_mb": b.vmhwm_kb / 1024,
                    "exit_code": run.daemon.exit_code, "stop_s": run.daemon.stop_s},
         "devices": {n: d.summary() for n, d in run.devices.items()},

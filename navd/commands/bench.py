@@ -84,8 +84,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mode", choices=("paper", "enhanced"), default="enhanced",
                    help="fusion mode of the daemon (default enhanced)")
     p.add_argument("--json-rate", type=float, default=None, metavar="HZ",
-                   help="the daemon's JSON feed rate (default: its loop rate, 50 Hz; the "
-                        "latency figure has this resolution)")
+                   help="the daemon's JSON feed rate (default 10 Hz, the daemon's own); "
+                        "it also sends each epoch that used a DVL report or USBL fix")
     p.add_argument("--set", action="append", type=_override, default=[], metavar="KEY=VALUE",
                    help="override a scenario key, e.g. --set usbl.mode=reverse (repeatable)")
     p.add_argument("--keep", metavar="DIR", default=None,
@@ -125,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
         duration = schedule_span(faults) + 6.0 if faults else 60.0
     opts = BenchOptions(scenario=args.scenario, duration_s=duration,
                         time_scale=args.time_scale, seed=args.seed, udp=args.udp,
-                        mode=args.mode, overrides=dict(args.set), json_hz=args.json_rate,
+                        mode=args.mode, overrides=dict(args.set),
+                        json_hz=BenchOptions.json_hz if args.json_rate is None else args.json_rate,
                         workdir=Path(args.keep) if args.keep else None, faults=faults or None)
     if not args.json:
         print(f"navd bench: {opts.scenario}, {opts.duration_s:g} s at x{opts.time_scale:g}"

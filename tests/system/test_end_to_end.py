@@ -51,7 +51,10 @@ def test_daemon_configures_each_device(relay_run: tuple[BenchRun, Any]) -> None:
 
 def test_json_epochs_at_the_configured_rate(relay_run: tuple[BenchRun, Any]) -> None:
     r = relay_run[0].report
-    assert r["rates"]["json_hz"] == pytest.approx(r["json_rate_hz"], rel=0.2)
+    assert r["rates"]["json_grid_hz"] == pytest.approx(r["json_rate_hz"], rel=0.2)
+    # on_aiding: an extra epoch for (nearly) every DVL report the daemon fused
+    aiding_hz = r["rates"]["json_hz"] - r["rates"]["json_grid_hz"]
+    assert aiding_hz > 0.5 * relay_run[0].sim.scenario.dvl.rate_hz
 
 
 def test_nmea_parses_at_10_hz(relay_run: tuple[BenchRun, Any]) -> None:
@@ -81,10 +84,11 @@ def test_gga_positions_near_truth(relay_run: tuple[BenchRun, Any]) -> None:
 
 
 def test_position_error_is_bounded(relay_run: tuple[BenchRun, Any]) -> None:
-    a = relay_run[0].report["accuracy"]
+    r = relay_run[0].report
+    a = r["accuracy"]
     # enhanced mode has no position until three USBL fixes agree and the filter has
     # aligned (its position 1-sigma below 1 m: ~7 s into a relay run)
-    assert a["n_epochs"] > 0.25 * RUN_S * 50
+    assert a["n_epochs"] > 0.25 * RUN_S * r["json_rate_hz"]
     assert a["mean_position_error_m"] < 3.0
     assert a["max_position_error_m"] < 10.0
     assert a["mean_velocity_error_mps"] < 0.2
