@@ -34,6 +34,7 @@ from navd.fusion.estimator import Navigator
 from navd.geodesy import LocalFrame
 from navd.io.links import Backoff, ReadGate, serial_opener, tcp_opener
 from navd.io.runner import DeviceRunner, MeasurementQueue
+from navd.io.ticker import Ticker
 from navd.rawlog import StreamInfo
 from navd.sinks.base import build_sinks
 from navd.systemd import Notifier
@@ -242,53 +243,58 @@ class Daemon:
                 tasks[name] = asyncio.create_task(self.runners[name].run(), name=t.get_name())
 
     async def _loop(self) -> None:
+        """The fusion loop: ``_tick`` at each ``t_k``, run by the event loop as a timer
+        callback (no task to wake and no future per tick: one pass of the event loop
+        per tick). Returns only by raising: what the tick itself could not contain."""
+        loop = asyncio.get_running_loop()
         clock = self.clock
-        period = 1.0 / self.cfg.loop.rate_hz
         t0 = clock.now()
         if self.recorder is not None:
             self.recorder.note({"event": "loop", "t0_ns": int(t0 * 1e9),
                                 "rate_hz": self.cfg.loop.rate_hz})
-        k = 0
-        nav, queue, sinks, gate = self.navigator, self.queue, self.sinks, self.read_gate
-        while True:
-            k += 1
-            t_k = t0 + k * period
-            delay = t_k - clock.now()
-            if delay > 0:
-                await asyncio.sleep(delay)
-            elif delay < -5 * period:  # behind (a stall, an overload, a suspend)
-                self.overruns += 1
-                behind = int(-delay / period)
-                if behind <= MAX_CATCHUP_TICKS:
-                    # Step every missed tick (a few ms of work): the solution stays the
-                    # one a replay of the recording computes, and no epoch is missing.
-                    log.warning("loop_overrun", behind_s=round(-delay, 3), caught_up=behind)
-                else:  # suspended for long: jump, and say so in the recording
-                    log.warning("loop_overrun", behind_s=round(-delay, 3), skipped=behind)
-                    if self.recorder is not None:
-                        self.recorder.note({"event": "loop_skip", "from_k": k,
-                                            "ticks": behind})
-                    k += behind
-                    t_k = t0 + k * period
-            try:
-                for m in queue.drain():
-                    nav.add(m)
-                nav.step(t_k, solution=False)
-                self.steps += 1
-                # the solution is built only for an epoch some output sends (about one
-                # tick in three at the default rates)
-                if sinks.wants(t_k, nav.aiding_taken()):
-                    sinks.emit(nav.solution(), clock.now())
-            except Exception as exc:  # one bad epoch must not end navigation
-                self.loop_errors += 1
-                if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
-                    log.error("loop_error", error=repr(exc), count=self.loop_errors)
-            if gate is not None:
-                gate.release()  # the serial devices' bytes since the last tick: read now
-            self.notifier.ping_if_due()
-            if t_k >= self._next_health:
-                self._next_health = t_k + HEALTH_EVERY_S
-                self._health(t_k)
+        ticker = Ticker(loop, clock, t0, 1.0 / self.cfg.loop.rate_hz, self._tick,
+                         self._behind)
+        try:
+            await ticker.start()
+        finally:
+            ticker.stop()
+
+    def _behind(self, k: int, late_s: float, behind: int) -> int:
+        """The loop is ``late_s`` behind tick ``k`` (a stall, an overload, a suspend):
+        the tick to go on from."""
+        self.overruns += 1
+        if behind <= MAX_CATCHUP_TICKS:
+            # Step every missed tick (a few ms of work): the solution stays the one a
+            # replay of the recording computes, and no epoch is missing.
+            log.warning("loop_overrun", behind_s=round(late_s, 3), caught_up=behind)
+            return k
+        log.warning("loop_overrun", behind_s=round(late_s, 3), skipped=behind)
+        if self.recorder is not None:  # suspended for long: jump, and say so in the log
+            self.recorder.note({"event": "loop_skip", "from_k": k, "ticks": behind})
+        return k + behind
+
+    def _tick(self, t_k: float) -> None:
+        """One epoch at ``t_k``: step the navigator, emit, read the held serial links."""
+        nav, sinks, gate = self.navigator, self.sinks, self.read_gate
+        try:
+            for m in self.queue.drain():
+                nav.add(m)
+            nav.step(t_k, solution=False)
+            self.steps += 1
+            # the solution is built only for an epoch some output sends (about one
+            # tick in three at the default rates)
+            if sinks.wants(t_k, nav.aiding_taken()):
+                sinks.emit(nav.solution(), self.clock.now())
+        except Exception as exc:  # one bad epoch must not end navigation
+            self.loop_errors += 1
+            if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
+                log.error("loop_error", error=repr(exc), count=self.loop_errors)
+        if gate is not None:
+            gate.release()  # the serial devices' bytes since the last tick: read now
+        self.notifier.ping_if_due()
+        if t_k >= self._next_health:
+            self._next_health = t_k + HEALTH_EVERY_S
+            self._health(t_k)
 
     def _emit_counters(self) -> dict[str, Any]:
         """The counters for a JSON datagram being sent now (built only when one is due)."""
@@ -354,3 +360,4 @@ class Daemon:
             with contextlib.suppress(Exception):
                 self.recorder.close()
         self.notifier.close()
+

@@ -9,7 +9,8 @@ A link opened with a ``ReadGate`` is read once per gate release: after a chunk
 that emptied the kernel's buffer (shorter than a full read) its transport stops
 reading, and at the fusion loop's next tick ``release`` reads what arrived
 meanwhile (two 100 Hz IMU frames per 50 Hz tick) straight from the serial
-port's non-blocking file descriptor, in the tick itself. A 100 Hz device then
+ports' file descriptors, in the tick itself: one ``select`` over the held ports,
+then one read of each readable one. A 100 Hz device then
 costs no wake-ups of its own and no event-loop round trip per tick (on a
 virtual machine one sleep-and-wake costs about 0.1-0.5 ms of CPU, more than
 decoding a frame). An error or end of file on that read is left to the
@@ -54,40 +55,61 @@ class ReadGate:
         self.holds += 1
 
     def release(self) -> None:
-        """Read what every held transport has waiting, now (see the module doc)."""
+        """Read what every held transport has waiting, now (see the module doc): one
+        ``select`` over the held serial ports, then a read of each readable one."""
         held, self._held = self._held, []
+        ports: dict[int, asyncio.ReadTransport] = {}
         for transport in held:
-            if not transport.is_closing() and not self._read_now(transport):
+            if transport.is_closing():
+                continue
+            fd = getattr(getattr(transport, "serial", None), "fd", None)
+            if type(fd) is int and fd >= 0:
+                ports[fd] = transport
+            else:
+                transport.resume_reading()  # not a serial port: the transport reads
+        if not ports:
+            return
+        try:
+            readable = set(select.select(list(ports), [], [], 0)[0])
+        except (OSError, ValueError):  # a port closed under us: the transports see to it
+            readable = set(ports)
+        for fd, transport in ports.items():
+            if fd not in readable:
+                self._held.append(transport)  # nothing waiting: stays held, no reader armed
+            elif not _read_ready(fd, transport):
                 transport.resume_reading()  # the transport meets the error itself
+            elif not transport.is_closing() and transport not in self._held:
+                self._held.append(transport)  # read to the end: held until the next tick
 
-    def _read_now(self, transport: asyncio.ReadTransport) -> bool:
-        """Hand ``transport``'s protocol what its serial port has waiting, read
-        straight from the non-blocking fd; False if the fd is not such a one or the
-        read met an error or end of file. Held again afterwards."""
-        fd = getattr(getattr(transport, "serial", None), "fd", None)
-        if type(fd) is not int or os.get_blocking(fd):
+
+def _read_ready(fd: int, transport: asyncio.ReadTransport) -> bool:
+    """Hand ``transport``'s protocol what its readable serial port ``fd`` has waiting.
+
+    A read only follows a ``select`` that found ``fd`` readable, so it cannot block
+    whatever the fd's mode. False if the read met an error or end of file (readable
+    with nothing to read: the port hung up, as pyserial reads it), or the protocol
+    raised: the transport's own read path is then left to meet the same."""
+    protocol = transport.get_protocol()
+    while True:
+        try:
+            data = os.read(fd, FULL_READ)
+        except BlockingIOError:  # readable, then not: nothing after all
+            return True
+        except OSError:
             return False
-        protocol = transport.get_protocol()
-        while True:
-            try:
-                data = os.read(fd, FULL_READ)
-            except BlockingIOError:
-                break
-            except OSError:
-                return False
-            if not data:  # nothing waiting (a raw tty with VMIN 0 says so with b"")...
-                if select.select([fd], [], [], 0)[0]:
-                    return False  # ...unless it is "readable": hung up (as pyserial reads it)
-                break
-            try:
-                protocol.data_received(data)  # holds the transport again if short
-            except Exception:  # the protocol's bug: let the transport's own path see it
-                return False
-            if len(data) < FULL_READ or transport.is_closing():
+        if not data:
+            return False
+        try:
+            protocol.data_received(data)  # holds the transport again (when short)
+        except Exception:
+            return False
+        if len(data) < FULL_READ or transport.is_closing():
+            return True
+        try:  # a full read: more may be waiting (after a stall)
+            if not select.select([fd], [], [], 0)[0]:
                 return True
-        if transport not in self._held:  # nothing (more) waiting: stay held
-            self._held.append(transport)
-        return True
+        except (OSError, ValueError):
+            return False
 
 
 class _LinkProtocol(asyncio.Protocol):
