@@ -91,6 +91,13 @@ class SensorTable(Mapping[str, SensorStatus]):
         a, r = self._accepted, self._rejected
         return a[1] + r[1] + a[2] + r[2]
 
+    def state(self, name: str) -> str:
+        """One sensor's state, without building its ``SensorStatus``."""
+        try:
+            return self._states[SENSOR_NAMES.index(name)]
+        except ValueError:
+            raise KeyError(name) from None
+
     def rows(self) -> Iterator[tuple[str, str, int, int]]:
         """``(name, state, accepted, rejected)`` per sensor, without building objects."""
         return zip(SENSOR_NAMES, self._states, self._accepted, self._rejected, strict=True)

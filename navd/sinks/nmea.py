@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any, Final, Literal
 
+from navd.fusion.solution import NavFlags, NavSolution, SensorTable
 from navd.sinks.base import finite, get, has_flag
 
 __all__ = [
@@ -81,6 +82,8 @@ class Fix:
     @classmethod
     def from_solution(cls, sol: Any, origin_height_m: float = 0.0) -> Fix:
         """Read a ``NavSolution`` (or anything with its attribute names)."""
+        if type(sol) is NavSolution and type(sol.sensors) is SensorTable:
+            return _fix_of_nav(sol, origin_height_m)
         flags = get(sol, "flags")
         lat, lon = finite(get(sol, "lat_deg")), finite(get(sol, "lon_deg"))
         if any(has_flag(flags, n) for n in INVALID_FLAG_NAMES) or _never_fixed(sol):
@@ -121,6 +124,26 @@ class Fix:
         return math.sqrt(max(self.var_n, 0.0) + max(self.var_e, 0.0))
 
 
+def _fin(value: float) -> float | None:
+    return value if value - value == 0.0 else None  # NaN and +-inf give NaN
+
+
+def _fix_of_nav(sol: NavSolution, origin_height_m: float) -> Fix:
+    """``Fix.from_solution`` of the navigator's own solution, read straight from its
+    fields (the daemon's 10 Hz path; tested equal to the generic reading). None of
+    ``INVALID_FLAG_NAMES`` is a ``NavFlags`` member, and it has no height field."""
+    flags = sol.flags
+    lat, lon = _fin(sol.lat_deg), _fin(sol.lon_deg)
+    if sol.sensors.state("usbl") == "waiting":  # type: ignore[attr-defined]
+        lat = lon = None
+    down = _fin(sol.down_m)
+    return Fix(lat, lon, None if down is None else origin_height_m - down,
+               _fin(sol.vn_m_s), _fin(sol.ve_m_s),
+               None if flags & NavFlags.IMU_TIMEOUT else _fin(sol.yaw_deg),
+               _fin(sol.var_n_m2), _fin(sol.var_e_m2), _fin(sol.cov_ne_m2), None,
+               bool(flags & NavFlags.DEAD_RECKONING))
+
+
 def _never_fixed(sol: Any) -> bool:
     """True while a configured USBL has given no fix yet: the position is only the
     origin guess, and must not be sent as a fix (its sensor state is ``waiting``)."""
@@ -149,7 +172,8 @@ def frame(body: str) -> str:
 
 
 def _time(utc: datetime) -> str:
-    return f"{utc:%H%M%S}.{utc.microsecond // 10_000:02d}"
+    """``hhmmss.ss`` (integer formatting: a third of strftime's cost)."""
+    return f"{utc.hour:02d}{utc.minute:02d}{utc.second:02d}.{utc.microsecond // 10_000:02d}"
 
 
 def _lat(lat: float | None) -> str:
@@ -220,7 +244,7 @@ def rmc(fix: Fix, utc: datetime, profile: Profile = "ardupilot", talker: str = "
     cog = _f(fix.course_deg, 2) if ok else ""
     body = (f"{talker}RMC,{_time(utc)},{'A' if ok else 'V'},"
             f"{_lat(fix.lat_deg if ok else None)},{_lon(fix.lon_deg if ok else None)},"
-            f"{kn},{cog},{utc:%d%m%y},,,{mode}")
+            f"{kn},{cog},{utc.day:02d}{utc.month:02d}{utc.year % 100:02d},,,{mode}")
     return frame(body)
 
 
@@ -274,7 +298,7 @@ def gst(fix: Fix, utc: datetime, talker: str = "IN") -> str:
 
 def zda(utc: datetime, talker: str = "IN") -> str:
     """ZDA: full UTC date (gpsd needs RMC or ZDA to trust GGA time); zone 00:00."""
-    return frame(f"{talker}ZDA,{_time(utc)},{utc:%d},{utc:%m},{utc:%Y},00,00")
+    return frame(f"{talker}ZDA,{_time(utc)},{utc.day:02d},{utc.month:02d},{utc.year:04d},00,00")
 
 
 class NmeaEncoder:

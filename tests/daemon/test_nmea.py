@@ -191,3 +191,35 @@ def test_any_fix_gives_valid_short_sentences(lat: float, lon: float, vn: float, 
             assert abs(msg.longitude - wrapped) < 2e-8 or abs(abs(msg.longitude) - 180) < 2e-8
         if msg.sentence_type == "HDT":
             assert 0.0 <= float(msg.heading) <= 360.0
+
+
+@pytest.mark.parametrize("mode", ["paper", "enhanced"])
+def test_the_navigators_own_solutions_read_as_the_generic_path_reads_them(mode: str) -> None:
+    """``Fix.from_solution`` reads a ``NavSolution`` straight from its fields: the same
+    ``Fix`` as the attribute-by-attribute reading of any solution-like object, for the
+    navigator's real output (aligning, NaN position, aided, DR, IMU timeout)."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    from navd.fusion import FusionConfig, NavFlags, Navigator
+    from navd.fusion.solution import SensorTable
+    from tests.fusion.simgen import make_run, replay
+
+    run = make_run(seed=31, duration_s=40.0, outlier_prob=0.05)
+    sols = replay(run, mode)[::7]
+    waiting = Navigator(FusionConfig(), mode, (0.0, 0.0, 0.0)).step(0.02)
+    variants = [waiting, *sols]
+    for s in sols[-3:]:
+        variants += [dataclasses.replace(s, flags=s.flags | NavFlags.IMU_TIMEOUT),
+                     dataclasses.replace(s, flags=s.flags | NavFlags.DEAD_RECKONING),
+                     dataclasses.replace(s, lat_deg=math.inf, vn_m_s=math.nan)]
+    kinds = set()
+    for sol in variants:
+        assert type(sol.sensors) is SensorTable
+        plain = SimpleNamespace(**{f.name: getattr(sol, f.name)
+                                   for f in dataclasses.fields(sol)})
+        fast = Fix.from_solution(sol, 3.0)
+        assert fast == Fix.from_solution(plain, 3.0)
+        kinds.add((fast.valid, fast.dead_reckoning, fast.heading_deg is None))
+    assert len(kinds) >= 3  # not one kind of fix over and over
+    assert not Fix.from_solution(waiting).valid  # no USBL fix yet: not sent as a fix
