@@ -367,3 +367,34 @@ def test_navsolution_fast_path_gives_the_generic_document() -> None:
         assert fast["counters"]["bad"] is None
     assert feed_document(cases[1], 0)["sensors"]["usbl"] == {"state": "waiting", "accepted": 0,
                                                             "rejected": 0}
+
+
+def test_the_feed_is_strict_json_whatever_a_counter_holds(
+        receiver: socket.socket, solution: FakeSolution) -> None:
+    """The datagram parses as strict JSON (no NaN/Infinity tokens) and equals the
+    document; counters a sink did not make itself (numpy scalars, NaN, an object) are
+    written as numbers, null and text rather than breaking the feed."""
+    import numpy as np
+
+    from navd.sinks.json_feed import dumps
+
+    def strict(text: bytes) -> dict[str, object]:
+        def refuse(token: str) -> None:
+            raise AssertionError(f"not strict JSON: {token}")
+        return json.loads(text, parse_constant=refuse)
+
+    cfg = JsonUdpOutput(host="127.0.0.1", port=receiver.getsockname()[1], rate_hz=10)
+    sink = JsonUdpSink(cfg, utc=lambda: UTC_T)
+    sink.counters_source = lambda: {"n": np.int64(7), "x": np.float64(0.25),
+                                    "bad": float("nan"), "obj": object}
+    sink.emit(solution, solution.t)
+    doc = strict(_recv_all(receiver, 1)[0])
+    assert doc["counters"]["n"] == 7
+    assert doc["counters"]["x"] == 0.25
+    assert doc["counters"]["bad"] is None
+    assert doc["counters"]["obj"] == str(object)
+    assert doc["position"]["lat_deg"] == solution.lat_deg
+    expected = feed_document(solution, 0, doc["utc"], doc["counters"])
+    assert doc == strict(dumps(expected))
+    assert strict(dumps({"v": [float("inf"), np.float32(1.5)]})) == {"v": [None, 1.5]}
+    sink.close()
