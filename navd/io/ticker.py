@@ -71,6 +71,6 @@ class Ticker:
                 if delay > 0:
                     self._arm(delay)
                     return
-        except BaseException as exc:  # what a tick could not contain ends the loop
+        except Exception as exc:  # what a tick could not contain ends the loop
             if not self._failed.done():
                 self._failed.set_exception(exc)
