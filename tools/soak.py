@@ -136,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     f = run.report.get("faults", {}).get("summary", {})
     v["faults"] = {k: f.get(k) for k in ("faults", "survived", "bytes_lost", "max_gap_json_ms",
                                          "max_gap_nmea_ms")}
+    v["faults"]["not_survived"] = [
+        {"kind": r["kind"], "at_s": r["at_s"], "why": r.get("why")}
+        for r in run.report.get("faults", {}).get("rows", []) if not r.get("survived")]
     if args.json:
         print(json.dumps({"verdict": v, "samples": samples}, default=str))
     else:
@@ -152,6 +155,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  faults  {f.get('survived')}/{f.get('faults')} survived, bytes lost "
               f"{f.get('bytes_lost')}, longest gap JSON {f.get('max_gap_json_ms')} ms, "
               f"NMEA {f.get('max_gap_nmea_ms')} ms")
+        for r in run.report.get("faults", {}).get("rows", []):
+            if not r.get("survived"):
+                print(f"    not survived: {r['kind']} at {r['at_s']:.0f} s: "
+                      + "; ".join(r.get("why") or ["?"]))
         print(f"  overall {'OK' if v['ok'] else 'FAILED'}")
     return 0 if v["ok"] else 1
 

@@ -187,9 +187,30 @@ def _fault_row(run: Any, rec: FaultRecord, logs: dict[str, Any], periods: dict[s
                               and row["reconnect_s"] <= RECONNECT_LIMIT_S)
     ok_rec = col is None or row["recovered_s"] is not None
     row["daemon_alive"] = rec.details.get("daemon_alive", True)
-    row["survived"] = bool(not rec.error and row["daemon_alive"] and ok_gap and ok_rc
-                           and (ok_rec or skipped))
+    row["why"] = why = _why_not(row, rec, ok_gap, ok_rc, ok_rec or skipped, periods)
+    row["survived"] = not why
     return row
+
+
+def _why_not(row: dict[str, Any], rec: FaultRecord, ok_gap: bool, ok_rc: bool, ok_rec: bool,
+             periods: dict[str, float]) -> list[str]:
+    """The survival criteria a fault's row failed, in words (empty: survived)."""
+    why = []
+    if rec.error:
+        why.append(f"injection failed: {rec.error}")
+    if not row["daemon_alive"]:
+        why.append("the daemon exited")
+    if not ok_gap:
+        why.append(f"output gap JSON {_f(row['max_net_gap_json_ms'])} / NMEA "
+                   f"{_f(row['max_net_gap_nmea_ms'])} ms net (limits "
+                   f"{2e3 * periods['json']:.0f} / {2e3 * periods['nmea']:.0f})")
+    if not ok_rc:
+        rc = row["reconnect_s"]
+        why.append("no byte after the device came back" if rc is None else
+                   f"reconnect {rc:.2f} s (limit {RECONNECT_LIMIT_S:g})")
+    if not ok_rec:
+        why.append(f"{rec.device} not back to normal within {RECOVERY_LIMIT_S:g} s")
+    return why
 
 
 def _at(run: Any, lo: float, hi: float) -> float | None:
@@ -304,6 +325,8 @@ def fault_table(f: dict[str, Any]) -> str:
         for key in ("skipped", "error", "offset_ne_m", "unread_at_close", "ballast_kb"):
             if key in r and r[key] not in (None, 0):
                 notes += f"  {key}={r[key]}"
+        if r.get("why"):
+            notes += "  NOT SURVIVED: " + "; ".join(r["why"])
         lines.append(
             f"  {r['kind']:18s} {r['at_s']:5.0f} {r['duration_s']:4.1f}  "
             f"{_f(r['survived']):8s} {_f(r['reconnect_s'], '.3f'):>7s} "

@@ -104,6 +104,21 @@ def test_every_fault_survived(fault_run: tuple[BenchRun, Any]) -> None:
     assert run.report["daemon"]["exit_code"] == 0
 
 
+def test_each_fault_row_says_which_criterion_it_failed(
+        fault_run: tuple[BenchRun, Any]) -> None:
+    """``why`` lists the failed survival criteria in words: empty exactly for a
+    survivor, and an output gap is named exactly when one was over its limit."""
+    f = fault_run[0].report["faults"]
+    lim_j, lim_n = f["summary"]["gap_limit_json_ms"], f["summary"]["gap_limit_nmea_ms"]
+    for r in f["rows"]:
+        assert r["survived"] == (not r["why"]), r
+        js, ns = r["max_net_gap_json_ms"], r["max_net_gap_nmea_ms"]
+        over = js is None or ns is None or js > lim_j or ns > lim_n
+        assert over == any(w.startswith("output gap") for w in r["why"]), r
+        if r["reconnect_s"] is not None and r["reconnect_s"] > 2.0:
+            assert any(w.startswith("reconnect") for w in r["why"]), r
+
+
 def test_no_byte_lost(fault_run: tuple[BenchRun, Any]) -> None:
     run, _ = fault_run
     # the daemon's last word (after it read what its links held at SIGTERM) is what counts
