@@ -29,6 +29,7 @@ import os
 import select
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
+from typing import Any
 
 from navd.clock import Clock
 
@@ -184,15 +185,44 @@ def serial_opener(port: str, baudrate: int, gate: ReadGate | None = None) -> Ope
         loop = asyncio.get_running_loop()
         if not os.path.exists(port) and "://" not in port:
             raise FileNotFoundError(errno.ENOENT, "no such serial device", port)
+        def factory() -> _LinkProtocol:
+            return _LinkProtocol(clock, on_data, gate)
+
         try:
-            transport, protocol = await serial_asyncio_fast.create_serial_connection(
-                loop, lambda: _LinkProtocol(clock, on_data, gate), port, baudrate=baudrate,
-                bytesize=8, parity="N", stopbits=1, exclusive=True)
+            if "://" in port:  # a pyserial URL (socket://, rfc2217://...): its own handler
+                transport, protocol = await serial_asyncio_fast.create_serial_connection(
+                    loop, factory, port, baudrate=baudrate, bytesize=8, parity="N",
+                    stopbits=1, exclusive=True)
+            else:
+                ser = await loop.run_in_executor(None, _open_unflushed, port, baudrate)
+                transport, protocol = await serial_asyncio_fast.connection_for_serial(
+                    loop, factory, ser)
         except serial.SerialException as exc:
             raise OSError(errno.EIO, str(exc), port) from exc
         return Link(transport, protocol, f"serial {port}@{baudrate}")
 
     return open_serial
+
+
+def _open_unflushed(port: str, baudrate: int) -> Any:
+    """``port`` opened raw 8N1 by pyserial, without the input flush its ``open()`` ends
+    with (``tcflush(TCIFLUSH)``): that flush discards what the device sent between the
+    open and the flush (a 100 Hz IMU's first frame after a replug), bytes the
+    recorder must keep like any other. A decoder resyncs on a partial frame."""
+    import serial
+
+    ser = serial.Serial(None, baudrate=baudrate, bytesize=8, parity="N", stopbits=1,
+                        exclusive=True)
+    ser.port = port
+    patched = hasattr(ser, "_reset_input_buffer")  # POSIX pyserial
+    if patched:
+        ser._reset_input_buffer = lambda: None  # this object's open() only...
+    try:
+        ser.open()
+    finally:
+        if patched:
+            del ser._reset_input_buffer  # ...and nothing after it
+    return ser
 
 
 def tcp_opener(host: str, port: int) -> Opener:

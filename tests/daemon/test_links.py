@@ -145,3 +145,27 @@ def test_a_release_reads_in_the_call_itself_and_an_idle_port_stays_held() -> Non
             assert gate.holds == 2
 
     asyncio.run(main())
+
+
+def test_bytes_the_device_sent_before_the_port_opened_are_read_not_flushed() -> None:
+    """pyserial's ``open()`` ends by flushing the kernel's input (TCIFLUSH): a frame a
+    100 Hz device sent while the port was being opened would be lost unread (a replug
+    race the fault bench caught). navd opens without that flush: what the kernel holds
+    at open is delivered like any later byte, and the recorder keeps it."""
+
+    async def main() -> None:
+        pty = _Pty()
+        frame = bytes(range(83))  # one MTData2 frame's worth
+        os.write(pty.master, frame)  # queued in the slave's input before anyone opens it
+        link = await serial_opener(pty.path, 115200)(
+            MonotonicClock(), lambda t, d: pty.chunks.append((t, d)))
+        try:
+            os.write(pty.master, b"after")
+            await _until(lambda: sum(map(len, pty.data)) >= len(frame) + 5)
+            assert b"".join(pty.data) == frame + b"after"
+            link.transport.serial.reset_input_buffer()  # the method itself is pyserial's again
+        finally:
+            link.close()
+            os.close(pty.master)
+
+    asyncio.run(main())
