@@ -360,4 +360,3 @@ class Daemon:
             with contextlib.suppress(Exception):
                 self.recorder.close()
         self.notifier.close()
-

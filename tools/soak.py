@@ -155,10 +155,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  faults  {f.get('survived')}/{f.get('faults')} survived, bytes lost "
               f"{f.get('bytes_lost')}, longest gap JSON {f.get('max_gap_json_ms')} ms, "
               f"NMEA {f.get('max_gap_nmea_ms')} ms")
-        for r in run.report.get("faults", {}).get("rows", []):
-            if not r.get("survived"):
-                print(f"    not survived: {r['kind']} at {r['at_s']:.0f} s: "
-                      + "; ".join(r.get("why") or ["?"]))
+        for r in v["faults"]["not_survived"]:
+            print(f"    not survived: {r['kind']} at {r['at_s']:.0f} s: "
+                  + "; ".join(r["why"] or ["?"]))
         print(f"  overall {'OK' if v['ok'] else 'FAILED'}")
     return 0 if v["ok"] else 1
 

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import contextlib
 import json
 import signal
 import sys
 import time
 from dataclasses import dataclass
 
-from navd.bench.process import die_with_parent, pin_to
+from navd.bench.process import child_preexec, stop_for_json
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,37 +71,20 @@ class IdleLoop:
 
     async def start(self) -> None:
         """Start ticking."""
-        cpus = self.cpus
-
-        def preexec() -> None:
-            die_with_parent()  # never outlives a bench that was killed
-            pin_to(cpus)
-
         self.proc = await asyncio.create_subprocess_exec(
             sys.executable, "-m", "navd.bench.idleloop", "--hz", str(self.hz),
             stdin=asyncio.subprocess.DEVNULL, stdout=asyncio.subprocess.PIPE,
-            stderr=asyncio.subprocess.DEVNULL, preexec_fn=preexec)
+            stderr=asyncio.subprocess.DEVNULL, preexec_fn=child_preexec(self.cpus))
 
     async def stop(self, timeout_s: float = 5.0) -> IdleLoopResult | None:
         """SIGTERM it and read its figures (None if it failed); always reaped."""
-        proc = self.proc
+        proc, self.proc = self.proc, None
         if proc is None:
             return None
-        self.proc = None
-        if proc.returncode is None:
-            with contextlib.suppress(ProcessLookupError):
-                proc.send_signal(signal.SIGTERM)
+        doc = await stop_for_json(proc, timeout_s)
         try:
-            out, _ = await asyncio.wait_for(proc.communicate(), timeout_s)
-        except TimeoutError:
-            with contextlib.suppress(ProcessLookupError):
-                proc.kill()
-            await proc.communicate()
-            return None
-        try:
-            doc = json.loads(out.decode().strip().splitlines()[-1])
             return IdleLoopResult(float(doc["cpu_s"]), float(doc["wall_s"]), int(doc["ticks"]))
-        except (ValueError, IndexError, KeyError, TypeError):
+        except (KeyError, TypeError, ValueError):  # no answer (None) or not its fields
             return None
 
 

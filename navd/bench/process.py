@@ -12,11 +12,13 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import ctypes
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -166,6 +168,36 @@ def die_with_parent() -> None:
         libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def child_preexec(cpus: set[int] | None) -> Callable[[], None]:
+    """The pre-exec hook of a bench child: it dies with the bench and runs on ``cpus``."""
+
+    def preexec() -> None:
+        die_with_parent()
+        pin_to(cpus)
+
+    return preexec
+
+
+async def stop_for_json(proc: asyncio.subprocess.Process, timeout_s: float = 5.0
+                        ) -> dict[str, Any] | None:
+    """SIGTERM a child that answers with a JSON line on stdout, and read it: its last line
+    as an object, or None (no answer in time, or not JSON: then it is killed). Always
+    reaped, its pipe read to the end."""
+    if proc.returncode is None:
+        with contextlib.suppress(ProcessLookupError):
+            proc.send_signal(signal.SIGTERM)
+    try:
+        async with asyncio.timeout(timeout_s):
+            out, _ = await proc.communicate()
+        doc = json.loads(out.decode().strip().splitlines()[-1])
+    except (TimeoutError, ValueError, IndexError):
+        with contextlib.suppress(ProcessLookupError):
+            proc.kill()
+        await proc.communicate()
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
 class DaemonProcess:
     """``python -m navd run --config FILE`` as a child; reaped (``kill`` on error paths)."""
 
@@ -203,11 +235,7 @@ class DaemonProcess:
         with open(self.log_path, "ab") as log:
             self.proc = await asyncio.create_subprocess_exec(
                 *self.command(), stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                env=env, preexec_fn=self._preexec)
-
-    def _preexec(self) -> None:
-        die_with_parent()
-        pin_to(self.cpus)
+                env=env, preexec_fn=child_preexec(self.cpus))
 
     @property
     def running(self) -> bool:

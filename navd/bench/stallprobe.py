@@ -16,14 +16,12 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import json
-import signal
 import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from navd.bench.process import pin_to
+from navd.bench.process import pin_to, stop_for_json
 
 _PROBE = """\
 import json, os, signal, sys, time
@@ -140,16 +138,8 @@ class StallProbe:
         proc, self._proc = self._proc, None
         if proc is None:
             return Stalls()
-        with contextlib.suppress(ProcessLookupError):
-            proc.send_signal(signal.SIGTERM)
-        try:
-            async with asyncio.timeout(5):
-                out, _ = await proc.communicate()
-            doc = json.loads(out.decode().strip().splitlines()[-1])
-        except (TimeoutError, ValueError, IndexError):
-            with contextlib.suppress(ProcessLookupError):
-                proc.kill()
-            await proc.wait()
+        doc = await stop_for_json(proc)
+        if doc is None:
             return Stalls()
         rows = np.asarray(doc["stalls"], dtype=float).reshape(-1, 3)
         return Stalls(rows[:, 0], rows[:, 1], rows[:, 2], bool(doc["realtime"]),

@@ -28,7 +28,13 @@ from navd.fusion.enhanced import EnhancedFilter
 from navd.fusion.frames import TWO_PI, dcm_body_to_ned_f
 from navd.fusion.models import Seg, dvl_correct, new_segment, usbl_correct, usbl_noise
 from navd.fusion.paper import PaperFilter
-from navd.fusion.solution import NavFlags, NavSolution, SensorTable, make_solution
+from navd.fusion.solution import (
+    NavFlags,
+    NavSolution,
+    SensorTable,
+    aiding_count,
+    make_solution,
+)
 from navd.geodesy import LocalFrame
 from navd.measurements import DepthSample, DvlVelocity, ImuSample, Measurement, UsblFix
 
@@ -180,8 +186,7 @@ class Navigator:
     def aiding_taken(self) -> int:
         """DVL reports and USBL fixes fused or rejected so far (``SensorTable.aiding_taken``
         of the next solution)."""
-        a, r = self._acc, self._rej
-        return a[1] + r[1] + a[2] + r[2]
+        return aiding_count(self._acc, self._rej)
 
     def predict(self, t: float) -> NavSolution:
         """The solution extrapolated to ``t`` (>= last step) without changing any state."""

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields
 
 
@@ -56,6 +56,12 @@ class SensorStatus:
 SENSOR_NAMES = ("imu", "dvl", "usbl", "depth")
 
 
+def aiding_count(accepted: Sequence[int], rejected: Sequence[int]) -> int:
+    """DVL reports and USBL fixes fused or rejected, in all, from per-sensor counters in
+    ``SENSOR_NAMES`` order: it changes at every epoch that used an aiding measurement."""
+    return accepted[1] + rejected[1] + accepted[2] + rejected[2]
+
+
 class SensorTable(Mapping[str, SensorStatus]):
     """Read-only ``name -> SensorStatus`` for ``imu``, ``dvl``, ``usbl``, ``depth``.
 
@@ -86,10 +92,8 @@ class SensorTable(Mapping[str, SensorStatus]):
         return f"SensorTable({dict(self)!r})"
 
     def aiding_taken(self) -> int:
-        """DVL reports and USBL fixes fused or rejected so far, in all: it changes at
-        every epoch that used an aiding measurement."""
-        a, r = self._accepted, self._rejected
-        return a[1] + r[1] + a[2] + r[2]
+        """DVL reports and USBL fixes fused or rejected so far (``aiding_count``)."""
+        return aiding_count(self._accepted, self._rejected)
 
     def state(self, name: str) -> str:
         """One sensor's state, without building its ``SensorStatus``."""

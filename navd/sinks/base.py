@@ -81,6 +81,14 @@ def finite(value: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def finite_field(value: Any) -> float | None:
+    """``finite`` for a solution field, the usual plain float checked without
+    conversions (the sinks' hot path): the float if finite, else ``None``."""
+    if type(value) is float:
+        return value if value - value == 0.0 else None  # NaN and +-inf give NaN
+    return None if value is None else finite(value)
+
+
 _FLAG_NAMES: dict[tuple[type, int], tuple[str, ...]] = {}
 
 

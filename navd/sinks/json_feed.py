@@ -39,7 +39,7 @@ from navd.sinks.base import (
     RateGate,
     UtcFn,
     epoch_time,
-    finite,
+    finite_field,
     flag_names,
     get,
     utc_now,
@@ -123,18 +123,11 @@ def sensor_entry(status: Any) -> dict[str, Any]:
 _PLAIN = (int, float, str, bool, type(None))
 
 
-def _f(v: Any) -> float | None:
-    """A solution field: the float if finite, else None (NaN: no position yet)."""
-    if type(v) is float:  # the common case: skip finite()'s conversions
-        return v if v - v == 0.0 else None
-    return None if v is None else finite(v)
-
-
 def _value(solution: Any, names: tuple[str, ...]) -> float | None:
     for name in names:
         v = getattr(solution, name, None)
         if v is not None:
-            return _f(v)
+            return finite_field(v)
     return None
 
 
@@ -150,7 +143,7 @@ def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
                   counters: Mapping[str, Any] | None, trigger: str) -> dict[str, Any]:
     """``feed_document`` for the navigator's own ``NavSolution`` (the daemon's 50 Hz
     path): the same document, read straight from the fields (tested equal)."""
-    f = _f
+    f = finite_field
     cov = {"var_n_m2": f(sol.var_n_m2), "var_e_m2": f(sol.var_e_m2),
            "cov_ne_m2": f(sol.cov_ne_m2), "var_d_m2": None, "var_u_m2_s2": f(sol.var_u_m2_s2),
            "var_v_m2_s2": f(sol.var_v_m2_s2), "var_w_m2_s2": f(sol.var_w_m2_s2)}
@@ -274,16 +267,14 @@ class JsonUdpSink:
         """Send one datagram if due at ``now`` or, with ``on_aiding``, if ``solution``
         used an aiding measurement since the last one (the solution as it is; JSON is
         not a now-cast unless ``predict`` is given)."""
-        trigger = "rate"
-        if not self.gate.due(epoch_time(solution, now)):
-            if not self.on_aiding:
-                return
-            taken = aiding_taken(solution)
-            if taken is None or taken == self._aiding:
-                return
-            self._aiding, trigger = taken, "aiding"
-        elif self.on_aiding:
-            self._aiding = aiding_taken(solution)
+        taken = aiding_taken(solution) if self.on_aiding else None
+        if self.gate.due(epoch_time(solution, now)):
+            trigger = "rate"
+        elif taken is not None and taken != self._aiding:
+            trigger = "aiding"
+        else:
+            return
+        self._aiding = taken
         sol = self._predict(now) if self._predict is not None else solution
         self.sender.send([self.encode(sol, trigger)])
         self.seq += 1

@@ -36,7 +36,7 @@ from datetime import datetime
 from typing import Any, Final, Literal
 
 from navd.fusion.solution import NavFlags, NavSolution, SensorTable
-from navd.sinks.base import finite, get, has_flag
+from navd.sinks.base import finite, finite_field, get, has_flag
 
 __all__ = [
     "DEFAULT_SENTENCES", "HDOP_REF_M", "MAX_SENTENCE_BYTES", "SATS", "Fix", "NmeaEncoder",
@@ -124,23 +124,20 @@ class Fix:
         return math.sqrt(max(self.var_n, 0.0) + max(self.var_e, 0.0))
 
 
-def _fin(value: float) -> float | None:
-    return value if value - value == 0.0 else None  # NaN and +-inf give NaN
-
-
 def _fix_of_nav(sol: NavSolution, origin_height_m: float) -> Fix:
     """``Fix.from_solution`` of the navigator's own solution, read straight from its
     fields (the daemon's 10 Hz path; tested equal to the generic reading). None of
     ``INVALID_FLAG_NAMES`` is a ``NavFlags`` member, and it has no height field."""
+    fin = finite_field
     flags = sol.flags
-    lat, lon = _fin(sol.lat_deg), _fin(sol.lon_deg)
+    lat, lon = fin(sol.lat_deg), fin(sol.lon_deg)
     if sol.sensors.state("usbl") == "waiting":  # type: ignore[attr-defined]
         lat = lon = None
-    down = _fin(sol.down_m)
+    down = fin(sol.down_m)
     return Fix(lat, lon, None if down is None else origin_height_m - down,
-               _fin(sol.vn_m_s), _fin(sol.ve_m_s),
-               None if flags & NavFlags.IMU_TIMEOUT else _fin(sol.yaw_deg),
-               _fin(sol.var_n_m2), _fin(sol.var_e_m2), _fin(sol.cov_ne_m2), None,
+               fin(sol.vn_m_s), fin(sol.ve_m_s),
+               None if flags & NavFlags.IMU_TIMEOUT else fin(sol.yaw_deg),
+               fin(sol.var_n_m2), fin(sol.var_e_m2), fin(sol.cov_ne_m2), None,
                bool(flags & NavFlags.DEAD_RECKONING))
 
 
