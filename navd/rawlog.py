@@ -39,6 +39,7 @@ HEADER_PREFIX: Final = b"#navd-rawlog v1 "
 _REC = struct.Struct("<2sBBHqIH")
 _HEAD = struct.Struct("<BBHqI")  # the part HCRC covers
 _CRC = struct.Struct("<I")
+_HCRC = struct.Struct("<H")
 MAX_PAYLOAD: Final = 1 << 20
 MAX_HEADER_LINE: Final = 64 * 1024
 FLAG_TX: Final = 0x0001
@@ -105,14 +106,32 @@ def encode_record(
     kind: RecordKind, stream: int, t_ns: int, payload: bytes, flags: int = 0
 ) -> bytes:
     """Bytes of one record."""
-    if len(payload) > MAX_PAYLOAD:
-        raise ValueError(f"record payload {len(payload)} > {MAX_PAYLOAD}")
+    n = len(payload)
+    if n > MAX_PAYLOAD:
+        raise ValueError(f"record payload {n} > {MAX_PAYLOAD}")
     if not 0 <= stream <= 255:
         raise ValueError(f"stream id {stream} out of range 0..255")
-    fields = _HEAD.pack(int(kind), stream, flags, t_ns, len(payload))
-    head = MAGIC + fields + struct.pack("<H", zlib.crc32(fields) & 0xFFFF)
-    crc = zlib.crc32(head[2:] + payload) & 0xFFFFFFFF
-    return head + payload + _CRC.pack(crc)
+    fields = _HEAD.pack(kind, stream, flags, t_ns, n)
+    crc = zlib.crc32(fields)
+    hcrc = _HCRC.pack(crc & 0xFFFF)
+    # CRC32 over KIND..PAYLOAD, continued from the fields' own CRC (zlib's running form)
+    return b"".join((MAGIC, fields, hcrc, payload,
+                     _CRC.pack(zlib.crc32(payload, zlib.crc32(hcrc, crc)))))
+
+
+def data_records(stream: int, t_ns: int, payload: bytes, tx: bool = False) -> bytes:
+    """The DATA record(s) of device bytes received (or sent, ``tx=True``) at ``t_ns``:
+    one record, one per ``MAX_PAYLOAD`` bytes of a larger payload, none for no bytes."""
+    flags = FLAG_TX if tx else 0
+    if 0 < len(payload) <= MAX_PAYLOAD:
+        return encode_record(RecordKind.DATA, stream, t_ns, payload, flags)
+    return b"".join(encode_record(RecordKind.DATA, stream, t_ns, payload[i : i + MAX_PAYLOAD],
+                                  flags) for i in range(0, len(payload), MAX_PAYLOAD))
+
+
+def note_record(t_ns: int, event: dict[str, Any], stream: int = 0) -> bytes:
+    """A NOTE record: ``event`` as JSON."""
+    return encode_record(RecordKind.NOTE, stream, t_ns, json.dumps(event, sort_keys=True).encode())
 
 
 def encode_stream(info: StreamInfo, t_ns: int = 0) -> bytes:
@@ -284,34 +303,35 @@ class RawLogWriter:
     """Append records to an open binary file, one ``write`` each (crash safe)."""
 
     def __init__(self, fh: BinaryIO, streams: list[StreamInfo] | None = None,
-                 meta: dict[str, Any] | None = None) -> None:
+                 meta: dict[str, Any] | None = None, *, unbuffered: bool = False) -> None:
+        """``unbuffered``: ``fh`` writes through (no ``flush`` after each write)."""
         self._fh = fh
+        self._flush = None if unbuffered else fh.flush
         self.streams: dict[int, StreamInfo] = {}
         self.bytes_written = 0
-        self._write(header_line(meta))
+        self.write(header_line(meta))
         for info in streams or []:
             self.declare(info)
 
-    def _write(self, data: bytes) -> None:
-        self._fh.write(data)
-        self._fh.flush()
-        self.bytes_written += len(data)
+    def write(self, blob: bytes) -> None:
+        """Append already-encoded records (``data_records``, ``note_record``): one write."""
+        self._fh.write(blob)
+        if self._flush is not None:
+            self._flush()
+        self.bytes_written += len(blob)
 
     def declare(self, info: StreamInfo, t_ns: int = 0) -> None:
         """Declare a stream id (also after rotation)."""
         self.streams[info.id] = info
-        self._write(encode_stream(info, t_ns))
+        self.write(encode_stream(info, t_ns))
 
     def data(self, stream: int, t_ns: int, payload: bytes, tx: bool = False) -> None:
         """Record device bytes received (or sent, ``tx=True``) at ``t_ns``."""
-        for i in range(0, len(payload), MAX_PAYLOAD):
-            self._write(encode_record(RecordKind.DATA, stream, t_ns, payload[i : i + MAX_PAYLOAD],
-                                      FLAG_TX if tx else 0))
+        self.write(data_records(stream, t_ns, payload, tx))
 
     def note(self, t_ns: int, event: dict[str, Any], stream: int = 0) -> None:
         """Record an event (JSON)."""
-        self._write(encode_record(RecordKind.NOTE, stream, t_ns,
-                                  json.dumps(event, sort_keys=True).encode()))
+        self.write(note_record(t_ns, event, stream))
 
     def close(self) -> None:
         """Close the file."""

@@ -34,7 +34,7 @@ from typing import Any, Literal
 
 import structlog
 
-from navd.rawlog import RawLogWriter, StreamInfo
+from navd.rawlog import RawLogWriter, StreamInfo, data_records, note_record
 
 __all__ = ["Recorder", "RecorderStatus"]
 
@@ -74,11 +74,10 @@ class _RecordFile:
         self._write = write
 
     def write(self, data: bytes) -> int:
-        view = memoryview(data)
-        done = 0
+        total, done = len(data), 0
         try:
-            while done < len(view):
-                n = self._write(self.fd, bytes(view[done:]))
+            while done < total:
+                n = self._write(self.fd, data[done:] if done else data)
                 if n <= 0:
                     raise OSError(errno.ENOSPC, "no byte written")
                 done += n
@@ -89,9 +88,6 @@ class _RecordFile:
             raise
         self.size += done
         return done
-
-    def flush(self) -> None:
-        """Nothing is buffered."""
 
     def close(self) -> None:
         if self.fd >= 0:
@@ -168,11 +164,11 @@ class Recorder:
 
     def data(self, stream: int, t_ns: int, payload: bytes, tx: bool = False) -> bool:
         """Record device bytes (one record). Returns False if they were dropped."""
-        return self._record(lambda w: w.data(stream, t_ns, payload, tx), len(payload))
+        return self._record(data_records(stream, t_ns, payload, tx), len(payload))
 
     def note(self, event: dict[str, Any], t_ns: int | None = None) -> bool:
         """Record an event (a reconnect, a config change...)."""
-        return self._record(lambda w: w.note(self._t_ns() if t_ns is None else t_ns, event), 0)
+        return self._record(note_record(self._t_ns() if t_ns is None else t_ns, event), 0)
 
     def reopen(self) -> bool:
         """Close the current file (if any) and start a new one (SIGHUP). True if recording."""
@@ -190,22 +186,35 @@ class Recorder:
     def _t_ns(self) -> int:
         return int(self._clock() * 1e9)
 
-    def _record(self, op: Callable[[RawLogWriter], None], nbytes: int) -> bool:
-        if self._writer is None and self._stopped_at is not None and self.retry_s > 0 \
-                and self._clock() - self._stopped_at >= self.retry_s:
-            self._open(reason="retry")
+    def _record(self, blob: bytes, nbytes: int) -> bool:
+        """Append one encoded record (``nbytes`` of device data in it), resuming a
+        stopped recorder or rotating first when due; False if it was dropped."""
+        now = self._clock()
         if self._writer is None:
+            if self._stopped_at is not None and self.retry_s > 0 \
+                    and now - self._stopped_at >= self.retry_s:
+                self._open(reason="retry")
+        elif self.rotate_s and now - self._opened_at >= self.rotate_s:
+            self._rotate()
+        writer = self._writer
+        if writer is None:
             self.status.records_dropped += 1
             self.status.bytes_dropped += nbytes
             return False
-        if self._rotation_due_by_age():
-            self._rotate()
-            if self._writer is None:
-                return self._record(op, nbytes)
-        if not self._guard(op, nbytes):
+        try:
+            writer.write(blob)
+            if self.fsync != "never":
+                self._maybe_fsync(force=self.fsync == "always", now=now)
+        except OSError as exc:
+            self.status.records_dropped += 1
+            self.status.bytes_dropped += nbytes
+            self._stop(exc)
             return False
-        self.status.records_written += 1
-        if self.rotate_bytes and self._writer.bytes_written >= self.rotate_bytes:
+        status, written = self.status, writer.bytes_written
+        status.records_written += 1
+        status.bytes_written += written - self._counted
+        self._counted = written
+        if self.rotate_bytes and written >= self.rotate_bytes:
             self._rotate()
         return True
 
@@ -228,17 +237,15 @@ class Recorder:
             self.status.bytes_written += self._writer.bytes_written - self._counted
             self._counted = self._writer.bytes_written
 
-    def _rotation_due_by_age(self) -> bool:
-        return bool(self.rotate_s) and self._clock() - self._opened_at >= self.rotate_s
-
     def _rotate(self) -> None:
         self._close_file(next_reason="rotate")
         self._open(reason="rotate")
 
-    def _maybe_fsync(self, force: bool = False) -> None:
+    def _maybe_fsync(self, force: bool = False, now: float | None = None) -> None:
         if self._file is None or self.fsync == "never":
             return
-        now = self._clock()
+        if now is None:
+            now = self._clock()
         if force:
             os.fsync(self._file.fd)
             self._last_fsync = now
@@ -291,7 +298,8 @@ class Recorder:
             meta = {**self._meta, "created_utc": self._utc().astimezone(UTC).isoformat(),
                     "opened_because": reason,
                     **({"previous": self.files[-1].name} if self.files else {})}
-            self._writer = RawLogWriter(self._file, list(self.streams.values()), meta)
+            self._writer = RawLogWriter(self._file, list(self.streams.values()), meta,
+                                        unbuffered=True)
             if self.fsync != "never":
                 self._maybe_fsync(force=True)
                 _fsync_dir(self.directory)
