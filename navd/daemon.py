@@ -72,7 +72,6 @@ class Daemon:
         self.recorder: Any = None
         self.notifier = Notifier()
         self._stop = asyncio.Event()
-        self._last_rx: dict[str, float] = {}
         self.steps = 0
         self.overruns = 0
         self.loop_errors = 0
@@ -99,7 +98,7 @@ class Daemon:
                       "fusion_mode": cfg.fusion_mode, "loop_rate_hz": cfg.loop.rate_hz})
         self._build_runners()
         self._counter_keys = [
-            (name, r, tuple(f"{name}_{k}" for k in (
+            (r, tuple(f"{name}_{k}" for k in (
                 "connected", "connects", "bytes_rx", "bytes_unrecorded", "last_rx",
                 "frame_errors", "rejected", "checksum_errors", "bytes_skipped")))
             for name, r in self.runners.items()]
@@ -137,7 +136,6 @@ class Daemon:
             name = adapter.name
             self.runners[name] = DeviceRunner(
                 adapter, opener, self.clock, self.queue, STREAM_IDS[name], rec, backoff,
-                on_measurement=lambda m, n=name: self._last_rx.__setitem__(n, m.t_rx),
                 idle_timeout_s=idle_timeout_s)
 
         add(ImuAdapter(d.imu.rates), serial_opener(d.imu.port, d.imu.baudrate, self.read_gate))
@@ -309,14 +307,14 @@ class Daemon:
                              "task_restarts": self.task_restarts,
                              "gc_max_pause_ms": round(self.gc_max_pause_ms, 2),
                              "gc_slow": self.gc_slow}
-        last_rx, prev = self._last_rx, self._health_prev
-        for name, r, k in self._counter_keys:  # 50 times a second: no key formatting
+        prev = self._health_prev
+        for r, k in self._counter_keys:  # 50 times a second: no key formatting
             s = r.stats
             c[k[0]] = s.connected
             c[k[1]] = s.connects
             c[k[2]] = s.bytes_rx
             c[k[3]] = s.bytes_unrecorded
-            c[k[4]] = last_rx.get(name)
+            c[k[4]] = s.last_measurement_rx
             c[k[5]] = prev.get(k[5], 0)
             c[k[6]] = prev.get(k[6], 0)
             dec = getattr(r.adapter, "decoder", None)

@@ -24,6 +24,7 @@ from drivers.waterlinked import Decoder as DvlDecoder
 from drivers.waterlinked.session import Session as DvlSession
 from drivers.waterlinked.session import State as DvlState
 from drivers.xsens import Decoder as XsensDecoder
+from drivers.xsens.messages import MTData2
 from drivers.xsens.mtdata2 import make_xdi
 from drivers.xsens.packets import (
     Acceleration,
@@ -76,20 +77,25 @@ class ImuAdapter:
         return [self.session.start(now)]
 
     def feed(self, t_rx: float, data: bytes) -> tuple[list[bytes], list[Measurement]]:
-        """Decode; configuration replies go to the session, data to the converter."""
+        """Decode; messages go to the session (data too until it runs: a reply may be
+        due), data to the converter. Two frames a tick at 100 Hz: the loop is flat."""
         out: list[bytes] = []
         meas: list[Measurement] = []
-        session = self.session
-
-        def on_msg(msg: Any) -> None:
-            if not session.done or not session.failed:
+        session, convert, rejected = self.session, self.source.convert, self.rejected
+        decoder = self.decoder
+        decoder.receive_data(data)
+        next_event = decoder.next_event
+        while (msg := next_event()) is not None:
+            if type(msg) is MTData2:
+                if not session.done:
+                    out.extend(session.handle(msg, t_rx))
+            elif isinstance(msg, FrameError):
+                continue
+            else:  # a reply, a WakeUp (the device rebooted: the sequence restarts)...
                 out.extend(session.handle(msg, t_rx))
-            m = self.source.convert(msg, t_rx)
-            if m is not None and (m := screen(m, self.rejected)) is not None:
+            m = convert(msg, t_rx)
+            if m is not None and (m := screen(m, rejected)) is not None:
                 meas.append(m)
-
-        self.decoder.receive_data(data)
-        _drain(self.decoder, on_msg)
         return out, meas
 
     def poll(self, now: float) -> list[bytes]:

@@ -44,43 +44,50 @@ class ReadGate:
     __slots__ = ("_held", "holds")
 
     def __init__(self) -> None:
-        self._held: list[asyncio.ReadTransport] = []
+        #: held transports and their serial ports' fds (-1: not a serial port); a
+        #: transport stays in it across releases while its reads come back short
+        self._held: dict[asyncio.ReadTransport, int] = {}
         self.holds = 0  #: reads deferred to a release, in all
 
     def hold(self, transport: asyncio.ReadTransport) -> None:
         """Stop ``transport`` reading until the next ``release``."""
-        if transport.is_closing() or transport in self._held:
+        if transport.is_closing():
             return
-        transport.pause_reading()
-        self._held.append(transport)
         self.holds += 1
+        if transport in self._held:  # read by a release: still held
+            return
+        fd = getattr(getattr(transport, "serial", None), "fd", None)
+        transport.pause_reading()
+        self._held[transport] = fd if type(fd) is int and fd >= 0 else -1
 
     def release(self) -> None:
         """Read what every held transport has waiting, now (see the module doc): one
         ``select`` over the held serial ports, then a read of each readable one."""
-        held, self._held = self._held, []
+        held = self._held
+        if not held:
+            return
         ports: dict[int, asyncio.ReadTransport] = {}
-        for transport in held:
+        for transport, fd in list(held.items()):
             if transport.is_closing():
-                continue
-            fd = getattr(getattr(transport, "serial", None), "fd", None)
-            if type(fd) is int and fd >= 0:
-                ports[fd] = transport
-            else:
+                del held[transport]
+            elif fd < 0:
+                del held[transport]
                 transport.resume_reading()  # not a serial port: the transport reads
+            else:
+                ports[fd] = transport
         if not ports:
             return
         try:
-            readable = set(select.select(list(ports), [], [], 0)[0])
+            readable = select.select(list(ports), [], [], 0)[0]
         except (OSError, ValueError):  # a port closed under us: the transports see to it
-            readable = set(ports)
-        for fd, transport in ports.items():
-            if fd not in readable:
-                self._held.append(transport)  # nothing waiting: stays held, no reader armed
-            elif not _read_ready(fd, transport):
+            readable = list(ports)
+        for fd in readable:  # a port with nothing waiting stays held, no reader armed
+            transport = ports[fd]
+            if not _read_ready(fd, transport):
+                held.pop(transport, None)
                 transport.resume_reading()  # the transport meets the error itself
-            elif not transport.is_closing() and transport not in self._held:
-                self._held.append(transport)  # read to the end: held until the next tick
+            elif transport.is_closing():
+                held.pop(transport, None)
 
 
 def _read_ready(fd: int, transport: asyncio.ReadTransport) -> bool:

@@ -14,7 +14,6 @@ import asyncio
 import contextlib
 import math
 from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -84,6 +83,7 @@ class LinkStats:
     idle_reconnects: int = 0  # links dropped for silence (``idle_timeout_s``)
     connected: bool = False
     last_rx: float | None = None
+    last_measurement_rx: float | None = None  # t_rx of the last chunk that made measurements
     last_connect: float | None = None
     last_error: str = ""
     reconnect_times_s: deque[float] = field(default_factory=lambda: deque(maxlen=64))
@@ -104,6 +104,16 @@ class MeasurementQueue:
             self.dropped += 1
         self._q.append(m)
 
+    def put_all(self, ms: list[Measurement]) -> None:
+        """``put`` each of ``ms``, in order (what was oldest goes first when full)."""
+        q = self._q
+        q.extend(ms)
+        over = len(q) - self.maxlen
+        if over > 0:
+            for _ in range(over):
+                q.popleft()
+            self.dropped += over
+
     def drain(self) -> list[Measurement]:
         """Everything queued, oldest first."""
         out = list(self._q)
@@ -120,7 +130,6 @@ class DeviceRunner:
     def __init__(self, adapter: Adapter, opener: Opener, clock: Clock, queue: MeasurementQueue,
                  stream_id: int, recorder: Recorder | None = None,
                  backoff: Backoff | None = None, open_timeout_s: float = 2.0,
-                 on_measurement: Callable[[Measurement], None] | None = None,
                  idle_timeout_s: float | None = None,
                  max_tx_buffer: int = MAX_TX_BUFFER) -> None:
         self.adapter = adapter
@@ -131,7 +140,6 @@ class DeviceRunner:
         self._recorder = recorder
         self._backoff = backoff or Backoff()
         self._open_timeout = open_timeout_s
-        self._on_measurement = on_measurement
         self._idle = idle_timeout_s
         self._max_tx = max_tx_buffer
         self._link: Link | None = None
@@ -160,9 +168,11 @@ class DeviceRunner:
         self._wake.set()
 
     def _on_data(self, t_rx: float, data: bytes) -> None:
-        self.stats.bytes_rx += len(data)
-        self.stats.last_rx = t_rx
-        self._record(t_rx, data, False)
+        stats = self.stats
+        stats.bytes_rx += len(data)
+        stats.last_rx = t_rx
+        if self._recorder is not None:
+            self._record(t_rx, data, False)
         try:
             replies, measurements = self.adapter.feed(t_rx, data)
         except Exception as exc:  # a codec bug must not take the device down
@@ -171,10 +181,9 @@ class DeviceRunner:
                 log.error("adapter_error", device=self.adapter.name, error=repr(exc),
                           count=self.stats.adapter_errors)
             return
-        for m in measurements:
-            self._queue.put(m)
-            if self._on_measurement is not None:
-                self._on_measurement(m)
+        if measurements:
+            self._queue.put_all(measurements)
+            stats.last_measurement_rx = t_rx  # each measurement of a chunk has its t_rx
         if replies:
             self._send(replies)
 
