@@ -29,6 +29,7 @@ import dataclasses
 import enum
 import math
 from collections.abc import Callable, Mapping
+from operator import attrgetter
 from typing import Any
 
 import orjson
@@ -120,7 +121,13 @@ def sensor_entry(status: Any) -> dict[str, Any]:
     return {"state": str(state).lower() if state is not None else "unknown", **doc}
 
 
-_PLAIN = (int, float, str, bool, type(None))
+_PLAIN = frozenset((int, float, str, bool, type(None)))
+_FLOAT_ONLY = frozenset((float,))
+#: the ``NavSolution`` fields of a document, in the order ``_nav_document`` unpacks them
+_doc_fields = attrgetter(
+    "t", "lat_deg", "lon_deg", "north_m", "east_m", "down_m", "vn_m_s", "ve_m_s", "u_m_s",
+    "v_m_s", "w_m_s", "roll_deg", "pitch_deg", "yaw_deg", "yaw_std_deg", "var_n_m2",
+    "var_e_m2", "cov_ne_m2", "var_u_m2_s2", "var_v_m2_s2", "var_w_m2_s2")
 
 
 def _value(solution: Any, names: tuple[str, ...]) -> float | None:
@@ -132,7 +139,7 @@ def _value(solution: Any, names: tuple[str, ...]) -> float | None:
 
 
 def _plain_counters(base: Any) -> dict[str, Any]:
-    if isinstance(base, Mapping) and all(type(v) in _PLAIN for v in base.values()):
+    if isinstance(base, Mapping) and set(map(type, base.values())) <= _PLAIN:
         return {str(k): (v if type(v) is not float or v - v == 0.0 else None)
                 for k, v in base.items()}
     doc = jsonable(base)
@@ -143,14 +150,18 @@ def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
                   counters: Mapping[str, Any] | None, trigger: str) -> dict[str, Any]:
     """``feed_document`` for the navigator's own ``NavSolution`` (the daemon's 50 Hz
     path): the same document, read straight from the fields (tested equal)."""
-    f = finite_field
-    cov = {"var_n_m2": f(sol.var_n_m2), "var_e_m2": f(sol.var_e_m2),
-           "cov_ne_m2": f(sol.cov_ne_m2), "var_d_m2": None, "var_u_m2_s2": f(sol.var_u_m2_s2),
-           "var_v_m2_s2": f(sol.var_v_m2_s2), "var_w_m2_s2": f(sol.var_w_m2_s2)}
-    vn, ve = cov["var_n_m2"], cov["var_e_m2"]
+    values = _doc_fields(sol)
+    # all plain finite floats (the usual case): one check for the lot, not one a field
+    if not (set(map(type, values)) == _FLOAT_ONLY and (total := sum(values)) - total == 0.0):
+        values = tuple(map(finite_field, values))
+    (t, lat, lon, north, east, down, vn_m_s, ve_m_s, u, v, w, roll, pitch, yaw, yaw_std,
+     var_n, var_e, cov_ne, var_u, var_v, var_w) = values
+    cov = {"var_n_m2": var_n, "var_e_m2": var_e, "cov_ne_m2": cov_ne, "var_d_m2": None,
+           "var_u_m2_s2": var_u, "var_v_m2_s2": var_v, "var_w_m2_s2": var_w}
     ellipse = None
-    if vn is not None and ve is not None:
-        smaj, smin, orient = error_ellipse(max(vn, 0.0), max(ve, 0.0), cov["cov_ne_m2"] or 0.0)
+    if var_n is not None and var_e is not None:
+        smaj, smin, orient = error_ellipse(var_n if var_n >= 0.0 else 0.0,
+                                           var_e if var_e >= 0.0 else 0.0, cov_ne or 0.0)
         ellipse = {"smaj_m": smaj, "smin_m": smin, "orient_deg": orient}
     flags = sol.flags
     sensors = sol.sensors
@@ -161,15 +172,13 @@ def _nav_document(sol: NavSolution, seq: int, utc_iso: str | None,
         table = ({str(k): sensor_entry(v) for k, v in sensors.items()}
                  if isinstance(sensors, Mapping) else {})
     return {
-        "type": "navd.solution", "version": 1, "seq": seq, "trigger": trigger, "t": f(sol.t),
+        "type": "navd.solution", "version": 1, "seq": seq, "trigger": trigger, "t": t,
         "utc": utc_iso,
-        "position": {"lat_deg": f(sol.lat_deg), "lon_deg": f(sol.lon_deg),
-                     "north_m": f(sol.north_m), "east_m": f(sol.east_m),
-                     "down_m": f(sol.down_m)},
-        "velocity": {"vn_m_s": f(sol.vn_m_s), "ve_m_s": f(sol.ve_m_s), "u_m_s": f(sol.u_m_s),
-                     "v_m_s": f(sol.v_m_s), "w_m_s": f(sol.w_m_s)},
-        "attitude": {"roll_deg": f(sol.roll_deg), "pitch_deg": f(sol.pitch_deg),
-                     "yaw_deg": f(sol.yaw_deg), "yaw_std_deg": f(sol.yaw_std_deg)},
+        "position": {"lat_deg": lat, "lon_deg": lon, "north_m": north, "east_m": east,
+                     "down_m": down},
+        "velocity": {"vn_m_s": vn_m_s, "ve_m_s": ve_m_s, "u_m_s": u, "v_m_s": v, "w_m_s": w},
+        "attitude": {"roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
+                     "yaw_std_deg": yaw_std},
         "covariance": cov, "ellipse": ellipse,
         "flags": flag_names(flags), "flags_value": int(flags) if isinstance(flags, int) else None,
         "sensors": table,
