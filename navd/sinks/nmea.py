@@ -51,6 +51,9 @@ DEFAULT_SENTENCES: Final = ("GGA", "RMC", "VTG", "HDT", "GST", "ZDA")
 Profile = Literal["ardupilot", "strict"]
 INVALID_FLAG_NAMES: Final = ("INVALID", "NO_SOLUTION", "NOT_INITIALIZED", "NOT_INITIALISED",
                              "UNINITIALIZED")
+_IMU_TIMEOUT: Final = int(NavFlags.IMU_TIMEOUT)
+_DEAD_RECKONING: Final = int(NavFlags.DEAD_RECKONING)
+_MAX_BODY_BYTES: Final = MAX_SENTENCE_BYTES - 6  # "$", "*hh", CR LF
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,16 +132,16 @@ def _fix_of_nav(sol: NavSolution, origin_height_m: float) -> Fix:
     fields (the daemon's 10 Hz path; tested equal to the generic reading). None of
     ``INVALID_FLAG_NAMES`` is a ``NavFlags`` member, and it has no height field."""
     fin = finite_field
-    flags = sol.flags
+    bits = int(sol.flags)  # plain int: an IntFlag ``&`` costs a few Python-level calls
     lat, lon = fin(sol.lat_deg), fin(sol.lon_deg)
     if sol.sensors.state("usbl") == "waiting":  # type: ignore[attr-defined]
         lat = lon = None
     down = fin(sol.down_m)
     return Fix(lat, lon, None if down is None else origin_height_m - down,
                fin(sol.vn_m_s), fin(sol.ve_m_s),
-               None if flags & NavFlags.IMU_TIMEOUT else fin(sol.yaw_deg),
+               None if bits & _IMU_TIMEOUT else fin(sol.yaw_deg),
                fin(sol.var_n_m2), fin(sol.var_e_m2), fin(sol.cov_ne_m2), None,
-               bool(flags & NavFlags.DEAD_RECKONING))
+               bits & _DEAD_RECKONING != 0)
 
 
 def _never_fixed(sol: Any) -> bool:
@@ -164,53 +167,35 @@ def frame(body: str) -> str:
     """``$body*hh\\r\\n``; raises ``ValueError`` past 82 bytes (a bug in a formatter)."""
     sentence = f"${body}*{checksum(body)}\r\n"
     if len(sentence) > MAX_SENTENCE_BYTES:
-        raise ValueError(f"NMEA sentence longer than {MAX_SENTENCE_BYTES} bytes: {sentence!r}")
+        raise _too_long(sentence)
     return sentence
 
 
-def _time(utc: datetime) -> str:
-    """``hhmmss.ss`` (integer formatting: a third of strftime's cost)."""
-    return f"{utc.hour:02d}{utc.minute:02d}{utc.second:02d}.{utc.microsecond // 10_000:02d}"
+def _too_long(sentence: str) -> ValueError:
+    return ValueError(f"NMEA sentence longer than {MAX_SENTENCE_BYTES} bytes: {sentence!r}")
 
 
-def _lat(lat: float | None) -> str:
-    if lat is None:
-        return ","
-    return _angle(lat, 2) + (",N" if lat >= 0 else ",S")
+def _position(lat: float, lon: float) -> str:
+    """``ddmm.mmmmmm,N,dddmm.mmmmmm,E``, the longitude wrapped to [-180, 180).
 
-
-def _lon(lon: float | None) -> str:
-    if lon is None:
-        return ","
+    Each angle is rounded once, to an integer of 1e-6 minute, so 59.9999999' carries
+    into the degrees (never ``60.000000``); a NaN or infinite angle raises here.
+    """
+    if lat >= 0:
+        la, ns = round(lat * 60e6), "N"
+    else:
+        la, ns = round(-lat * 60e6), "S"
     lon = (lon + 180.0) % 360.0 - 180.0
-    return _angle(lon, 3) + (",E" if lon >= 0 else ",W")
-
-
-def _angle(value: float, deg_digits: int) -> str:
-    micro_min = round(abs(value) * 60e6)  # minutes, 6 decimals, rounded once
-    deg, rem = divmod(micro_min, 60_000_000)
-    return f"{deg:0{deg_digits}d}{rem // 1_000_000:02d}.{rem % 1_000_000:06d}"
-
-
-def _f(value: float | None, decimals: int, cap: float = 9999.0) -> str:
-    if value is None:
-        return ""
-    return f"{max(-cap, min(cap, value)):.{decimals}f}"
+    if lon >= 0:
+        lo, ew = round(lon * 60e6), "E"
+    else:
+        lo, ew = round(-lon * 60e6), "W"
+    la_min, lo_min = la % 60_000_000, lo % 60_000_000
+    return (f"{la // 60_000_000:02d}{la_min // 1_000_000:02d}.{la_min % 1_000_000:06d},{ns},"
+            f"{lo // 60_000_000:03d}{lo_min // 1_000_000:02d}.{lo_min % 1_000_000:06d},{ew}")
 
 
 # --------------------------------------------------------------------------- sentences
-
-def _quality(fix: Fix, profile: Profile) -> int:
-    if not fix.valid:
-        return 0
-    return 6 if fix.dead_reckoning and profile == "strict" else 1
-
-
-def _mode(fix: Fix, profile: Profile) -> str:
-    if not fix.valid:
-        return "N"
-    return "E" if fix.dead_reckoning and profile == "strict" else "A"
-
 
 def hdop(fix: Fix, ref_m: float = HDOP_REF_M) -> float | None:
     """A pseudo-HDOP from the covariance: horizontal RMS / ``ref_m``, in [0.5, 99.9]."""
@@ -218,48 +203,38 @@ def hdop(fix: Fix, ref_m: float = HDOP_REF_M) -> float | None:
     return None if rms is None else max(0.5, min(99.9, rms / ref_m))
 
 
+def _sentence(name: str, fix: Fix, utc: datetime, profile: Profile = "ardupilot",
+              talker: str = "IN", sats: int = SATS, hdop_ref_m: float = HDOP_REF_M) -> str:
+    """The one sentence ``name``, as ``NmeaEncoder`` makes it."""
+    return NmeaEncoder(profile, talker, (name,), sats, hdop_ref_m).encode(fix, utc)[0]
+
+
+_NO_FIX: Final = Fix(None, None)
+_NO_TIME: Final = datetime(2000, 1, 1)  # for the sentences without a time field
+
+
 def gga(fix: Fix, utc: datetime, profile: Profile = "ardupilot", talker: str = "IN",
         sats: int = SATS, hdop_ref_m: float = HDOP_REF_M) -> str:
     """GGA: time, position, quality, satellites, HDOP, altitude MSL."""
-    q = _quality(fix, profile)
-    h = hdop(fix, hdop_ref_m) if q else None
-    if q and h is None:
-        h = 1.0
-    alt = _f(fix.alt_m, 2, 99999.0) if q else ""
-    body = (f"{talker}GGA,{_time(utc)},{_lat(fix.lat_deg if q else None)},"
-            f"{_lon(fix.lon_deg if q else None)},{q},{sats if q else 0:02d},{_f(h, 1)},"
-            f"{alt},M,,M,,")
-    return frame(body)
+    return _sentence("GGA", fix, utc, profile, talker, sats, hdop_ref_m)
 
 
 def rmc(fix: Fix, utc: datetime, profile: Profile = "ardupilot", talker: str = "IN") -> str:
     """RMC (NMEA 2.3 form, with the mode indicator): time, status, position, SOG, COG."""
-    mode = _mode(fix, profile)
-    ok = mode != "N"
-    sog = fix.speed_m_s
-    kn = _f(sog * KNOTS_PER_M_S, 3, 999.0) if ok and sog is not None else ""
-    cog = _f(fix.course_deg, 2) if ok else ""
-    body = (f"{talker}RMC,{_time(utc)},{'A' if ok else 'V'},"
-            f"{_lat(fix.lat_deg if ok else None)},{_lon(fix.lon_deg if ok else None)},"
-            f"{kn},{cog},{utc.day:02d}{utc.month:02d}{utc.year % 100:02d},,,{mode}")
-    return frame(body)
+    return _sentence("RMC", fix, utc, profile, talker)
 
 
 def vtg(fix: Fix, profile: Profile = "ardupilot", talker: str = "IN") -> str:
     """VTG (NMEA 3.01 form). Mode is ``A`` even in DR: gpsd drops VTG with ``E``."""
-    sog = fix.speed_m_s
-    ok = fix.valid and sog is not None
-    mode = "A" if ok else "N"
-    kn = _f(sog * KNOTS_PER_M_S, 3, 999.0) if ok else ""  # type: ignore[operator]
-    kmh = _f(sog * 3.6, 3, 1999.0) if ok else ""  # type: ignore[operator]
-    cog = _f(fix.course_deg, 2) if ok else ""
-    return frame(f"{talker}VTG,{cog},T,,M,{kn},N,{kmh},K,{mode}")
+    return _sentence("VTG", fix, _NO_TIME, profile, talker)
 
 
 def hdt(fix: Fix, talker: str = "IN") -> str:
-    """HDT: true heading (ArduPilot ``gps_yaw``, gpsd ``attitude.heading``)."""
-    hdg = None if fix.heading_deg is None else fix.heading_deg % 360.0
-    return frame(f"{talker}HDT,{_f(hdg, 2)},T")
+    """HDT: true heading (ArduPilot ``gps_yaw``, gpsd ``attitude.heading``); an empty
+    field without one (``NmeaEncoder`` leaves HDT out then)."""
+    if fix.heading_deg is None:
+        return frame(f"{talker}HDT,,T")
+    return _sentence("HDT", fix, _NO_TIME, talker=talker)
 
 
 def error_ellipse(var_n: float, var_e: float, cov_ne: float) -> tuple[float, float, float]:
@@ -271,8 +246,9 @@ def error_ellipse(var_n: float, var_e: float, cov_ne: float) -> tuple[float, flo
     """
     mean = 0.5 * (var_n + var_e)
     radius = math.hypot(0.5 * (var_n - var_e), cov_ne)
-    smaj = math.sqrt(max(mean + radius, 0.0))
-    smin = math.sqrt(max(mean - radius, 0.0))
+    major, minor = mean + radius, mean - radius
+    smaj = math.sqrt(0.0 if major < 0.0 else major)  # max(major, 0.0), a NaN kept
+    smin = math.sqrt(0.0 if minor < 0.0 else minor)
     orient = math.degrees(0.5 * math.atan2(2.0 * cov_ne, var_n - var_e)) % 180.0
     return smaj, smin, orient
 
@@ -282,20 +258,12 @@ def gst(fix: Fix, utc: datetime, talker: str = "IN") -> str:
 
     The RMS field (meant for pseudorange residuals) carries the horizontal RMS error.
     """
-    if fix.valid and None not in (fix.var_n, fix.var_e):
-        var_n, var_e = max(fix.var_n, 0.0), max(fix.var_e, 0.0)  # type: ignore[type-var]
-        smaj, smin, orient = error_ellipse(var_n, var_e, fix.cov_ne or 0.0)
-        sd_alt = None if fix.var_d is None else math.sqrt(max(fix.var_d, 0.0))
-        fields = [_f(fix.h_rms_m, 2), _f(smaj, 2), _f(smin, 2), _f(orient, 1),
-                  _f(math.sqrt(var_n), 2), _f(math.sqrt(var_e), 2), _f(sd_alt, 2)]
-    else:
-        fields = [""] * 7
-    return frame(f"{talker}GST,{_time(utc)}," + ",".join(fields))
+    return _sentence("GST", fix, utc, talker=talker)
 
 
 def zda(utc: datetime, talker: str = "IN") -> str:
     """ZDA: full UTC date (gpsd needs RMC or ZDA to trust GGA time); zone 00:00."""
-    return frame(f"{talker}ZDA,{_time(utc)},{utc.day:02d},{utc.month:02d},{utc.year:04d},00,00")
+    return _sentence("ZDA", _NO_FIX, utc, talker=talker)
 
 
 class NmeaEncoder:
@@ -315,24 +283,109 @@ class NmeaEncoder:
 
     def encode(self, fix: Fix, utc: datetime) -> list[str]:
         """The sentences for ``fix`` at ``utc`` (timezone-aware UTC), one string each."""
-        p, t = self.profile, self.talker
-        out: list[str] = []
-        for name in self.sentences:
-            if name == "GGA":
-                out.append(gga(fix, utc, p, t, self.sats, self.hdop_ref_m))
-            elif name == "RMC":
-                out.append(rmc(fix, utc, p, t))
-            elif name == "VTG":
-                out.append(vtg(fix, p, t))
-            elif name == "HDT":
-                if fix.heading_deg is not None:
-                    out.append(hdt(fix, t))
-            elif name == "GST":
-                out.append(gst(fix, utc, t))
-            elif name == "ZDA":
-                out.append(zda(utc, t))
-        return out
+        return [s.decode("ascii") for s in self.encode_bytes(fix, utc)]
 
     def encode_bytes(self, fix: Fix, utc: datetime) -> Iterable[bytes]:
-        """``encode`` as ASCII datagrams."""
-        return [s.encode("ascii") for s in self.encode(fix, utc)]
+        """``encode`` as ASCII datagrams: the daemon's 10 Hz path, so every field is
+        formatted once per epoch, inline, and the position only by the first GGA or RMC.
+
+        A field of a value >= 0 is clamped as ``x if x < cap else cap`` (a NaN gives
+        ``cap``, as ``max(-cap, min(cap, x))`` does; ``-cap`` cannot bind).
+        """
+        talker, lat, lon = self.talker, fix.lat_deg, fix.lon_deg
+        valid = lat is not None and lon is not None
+        dr = valid and fix.dead_reckoning and self.profile == "strict"  # shown as DR
+        status, mode = ("A", "E" if dr else "A") if valid else ("V", "N")
+        # hhmmss.ss by integer formatting (a third of strftime's cost)
+        hhmmss = (f"{utc.hour:02d}{utc.minute:02d}{utc.second:02d}."
+                  f"{utc.microsecond // 10_000:02d}")
+        pos = None if valid else ",,,"  # lat,N,lon,E
+        kn = kmh = cog = ""  # RMC and VTG: speed over ground (knots, km/h), course
+        vtg_mode = "N"
+        rms = None  # horizontal RMS error (``Fix.h_rms_m``): GGA's HDOP and GST
+        var_n = var_e = 0.0  # the variances behind it, max(var, 0.0) (a NaN kept)
+        if valid:
+            vn, ve = fix.vn_m_s, fix.ve_m_s
+            if vn is not None and ve is not None:
+                sog = math.hypot(vn, ve)
+                x = sog * KNOTS_PER_M_S
+                kn = f"{x if x < 999.0 else 999.0:.3f}"
+                x = sog * 3.6
+                kmh = f"{x if x < 1999.0 else 1999.0:.3f}"
+                x = math.degrees(math.atan2(ve, vn)) % 360.0
+                cog = f"{x if x < 9999.0 else 9999.0:.2f}"
+                vtg_mode = "A"
+            v_n, v_e = fix.var_n, fix.var_e
+            if v_n is not None and v_e is not None:
+                var_n = 0.0 if v_n < 0.0 else v_n
+                var_e = 0.0 if v_e < 0.0 else v_e
+                rms = math.sqrt(var_n + var_e)
+        out: list[bytes] = []
+        for name in self.sentences:
+            if name == "GGA":
+                if valid:
+                    if rms is None:
+                        h = 1.0
+                    else:  # hdop(): max(0.5, min(99.9, rms / ref))
+                        h = rms / self.hdop_ref_m
+                        h = h if h < 99.9 else 99.9
+                        h = h if h > 0.5 else 0.5
+                    if pos is None:
+                        pos = _position(lat, lon)  # type: ignore[arg-type]
+                    a = fix.alt_m
+                    if a is None:
+                        alt = ""
+                    else:  # the one field that can be < 0: clamped on both sides
+                        a = (a if a > -99999.0 else -99999.0) if a < 99999.0 else 99999.0
+                        alt = f"{a:.2f}"
+                    body = (f"{talker}GGA,{hhmmss},{pos},{6 if dr else 1},{self.sats:02d},"
+                            f"{h:.1f},{alt},M,,M,,")
+                else:
+                    body = f"{talker}GGA,{hhmmss},,,,,0,00,,,M,,M,,"
+            elif name == "RMC":
+                if pos is None:
+                    pos = _position(lat, lon)  # type: ignore[arg-type]
+                body = (f"{talker}RMC,{hhmmss},{status},{pos},{kn},{cog},"
+                        f"{utc.day:02d}{utc.month:02d}{utc.year % 100:02d},,,{mode}")
+            elif name == "VTG":
+                body = f"{talker}VTG,{cog},T,,M,{kn},N,{kmh},K,{vtg_mode}"
+            elif name == "HDT":
+                if fix.heading_deg is None:
+                    continue
+                x = fix.heading_deg % 360.0
+                body = f"{talker}HDT,{x if x < 9999.0 else 9999.0:.2f},T"
+            elif name == "GST":
+                if rms is None:
+                    body = f"{talker}GST,{hhmmss},,,,,,,"
+                else:
+                    smaj, smin, orient = error_ellipse(var_n, var_e, fix.cov_ne or 0.0)
+                    rms_, smaj, smin, orient, sd_n, sd_e = [x if x < 9999.0 else 9999.0 for x in (
+                        rms, smaj, smin, orient, math.sqrt(var_n), math.sqrt(var_e))]
+                    var_d = fix.var_d
+                    if var_d is None:
+                        sd_alt = ""
+                    else:
+                        x = math.sqrt(0.0 if var_d < 0.0 else var_d)
+                        sd_alt = f"{x if x < 9999.0 else 9999.0:.2f}"
+                    body = (f"{talker}GST,{hhmmss},{rms_:.2f},{smaj:.2f},{smin:.2f},"
+                            f"{orient:.1f},{sd_n:.2f},{sd_e:.2f},{sd_alt}")
+            elif name == "ZDA":
+                body = (f"{talker}ZDA,{hhmmss},{utc.day:02d},{utc.month:02d},{utc.year:04d},"
+                        "00,00")
+            else:
+                continue
+            raw = body.encode("ascii")
+            if len(raw) > _MAX_BODY_BYTES:
+                raise _too_long(f"${body}*{checksum(body)}\r\n")
+            # ``checksum``, the XOR of the bytes: the body read as one integer (76 bytes
+            # at most, < 2**1024) folded in halves onto its low byte
+            cs = int.from_bytes(raw, "little")
+            cs ^= cs >> 512
+            cs ^= cs >> 256
+            cs ^= cs >> 128
+            cs ^= cs >> 64
+            cs ^= cs >> 32
+            cs ^= cs >> 16
+            cs ^= cs >> 8
+            out.append(b"$%b*%02X\r\n" % (raw, cs & 0xFF))
+        return out
