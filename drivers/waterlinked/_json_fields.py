@@ -4,15 +4,21 @@ Each spec maps a JSON key to ``(attribute, converter, required)``. The same
 tables drive decoding (``build``) and encoding (``to_object``). A known key with
 a value of the wrong type raises :class:`Invalid`, which the decoder turns into a
 ``FrameError("malformed")``. Unknown keys go to ``extra``.
+
+A json_v3 velocity report and its beams in their usual shape (every key, each
+of its JSON type) skip the table walk: the same result with a few calls instead
+of one per value, for the report the DVL sends several times a second.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any, Final
 
 from drivers.waterlinked.messages import (
     Command,
+    Covariance,
     Message,
     PositionLocal,
     Response,
@@ -28,6 +34,10 @@ class Invalid(ValueError):
 
 Conv = Callable[[Any], Any]
 Spec = dict[str, tuple[str, Conv, bool]]
+
+
+#: §11: ints are accepted where floats are expected; for these ``float(v)`` is ``_float(v)``.
+_NUMBER: Final = frozenset((float, int))
 
 
 def _float(v: Any) -> float:
@@ -71,8 +81,22 @@ def _dict(v: Any) -> dict[str, Any]:
     raise Invalid(f"expected an object, got {type(v).__name__}")
 
 
+def _usual_covariance(v: Any) -> Covariance | None:
+    """``v`` as floats if it is a 3x3 list of lists of numbers, else None."""
+    if type(v) is list and len(v) == 3:
+        r0, r1, r2 = v
+        if (type(r0) is list and type(r1) is list and type(r2) is list
+                and len(r0) == len(r1) == len(r2) == 3
+                and _NUMBER.issuperset(map(type, r0 + r1 + r2))):
+            return tuple(map(float, r0)), tuple(map(float, r1)), tuple(map(float, r2))
+    return None
+
+
 def _covariance(v: Any) -> tuple[tuple[float, ...], ...]:
     """3x3 list of lists, (m/s)^2, row-major (DOCS-JSON, json_v3+)."""
+    usual = _usual_covariance(v)
+    if usual is not None:
+        return usual
     if type(v) is not list or len(v) != 3:
         raise Invalid("covariance must be a 3x3 list of lists")
     rows = []
@@ -99,19 +123,19 @@ _TRANSDUCER_KEYS: Final = frozenset(TRANSDUCER)
 def _transducer(t: Any) -> Transducer:
     """One beam; the usual object (the six keys, each of its JSON type) without the
     table walk of ``build`` (the same result: four of these per DVL report)."""
-    if type(t) is dict and len(t) == 6 and t.keys() == _TRANSDUCER_KEYS:
+    if type(t) is dict and t.keys() == _TRANSDUCER_KEYS:
         i, vel, dist, rssi, nsd, ok = (t["id"], t["velocity"], t["distance"], t["rssi"],
                                        t["nsd"], t["beam_valid"])
-        if (type(i) is int and type(vel) is float and type(dist) is float
-                and type(rssi) is float and type(nsd) is float and type(ok) is bool):
-            return Transducer(i, vel, dist, rssi, nsd, ok)
+        if (type(i) is int and type(ok) is bool and type(vel) in _NUMBER
+                and type(dist) in _NUMBER and type(rssi) in _NUMBER and type(nsd) in _NUMBER):
+            return Transducer(i, float(vel), float(dist), float(rssi), float(nsd), ok)
     return build(Transducer, TRANSDUCER, _dict(t))  # type: ignore[no-any-return]
 
 
 def _transducers(v: Any) -> tuple[Transducer, ...]:
     if type(v) is not list:
         raise Invalid("transducers must be a list")
-    return tuple([_transducer(t) for t in v])
+    return tuple(map(_transducer, v))
 
 
 #: Key order is the docs' example order (DOCS-JSON §3), used when encoding.
@@ -201,7 +225,29 @@ def build(cls: type[Any], spec: Spec, obj: dict[str, Any], **fixed: Any) -> Any:
     return cls(**kw, extra=extra, **fixed)
 
 
-def _velocity(obj: dict[str, Any], water: bool) -> VelocityReport:
+#: Every key of a json_v3 velocity report (DOCS-JSON §3).
+_V3_KEYS: Final = frozenset((*VELOCITY, "type"))
+
+
+def _velocity(obj: dict[str, Any], water: bool = False) -> VelocityReport:
+    """A velocity report; the usual json_v3 one without the table walk (same result)."""
+    if obj.keys() == _V3_KEYS:
+        t, vx, vy, vz, fom, alt = (obj["time"], obj["vx"], obj["vy"], obj["vz"], obj["fom"],
+                                   obj["altitude"])
+        valid, status, tov, tot, fmt = (obj["velocity_valid"], obj["status"],
+                                        obj["time_of_validity"], obj["time_of_transmission"],
+                                        obj["format"])
+        cov, beams = _usual_covariance(obj["covariance"]), obj["transducers"]
+        if (cov is not None and type(beams) is list and type(valid) is bool
+                and type(status) is int and type(tov) is int and type(tot) is int
+                and type(fmt) is str and type(t) in _NUMBER and type(vx) in _NUMBER
+                and type(vy) in _NUMBER and type(vz) in _NUMBER and type(fom) in _NUMBER
+                and type(alt) in _NUMBER):
+            return VelocityReport(
+                vx=float(vx), vy=float(vy), vz=float(vz), velocity_valid=valid, time=float(t),
+                fom=float(fom), covariance=cov, altitude=float(alt),
+                transducers=tuple(map(_transducer, beams)), status=status,
+                time_of_validity=tov, time_of_transmission=tot, format=fmt, water=water)
     return build(VelocityReport, VELOCITY, obj, water=water)  # type: ignore[no-any-return]
 
 
@@ -222,8 +268,8 @@ def _command(obj: dict[str, Any]) -> Command:
 
 #: Dispatch on ``type`` (DOCS-JSON; §11: velocity, velocity_water, position_local, response).
 BY_TYPE: Final[dict[str, Callable[[dict[str, Any]], Message]]] = {
-    "velocity": lambda o: _velocity(o, water=False),
-    "velocity_water": lambda o: _velocity(o, water=True),
+    "velocity": _velocity,
+    "velocity_water": partial(_velocity, water=True),
     "position_local": _position,
     "response": _response,
 }
@@ -233,7 +279,7 @@ BY_TYPE: Final[dict[str, Callable[[dict[str, Any]], Message]]] = {
 BY_KEYS: Final[tuple[tuple[tuple[str, ...], Callable[[dict[str, Any]], Message]], ...]] = (
     (("command",), _command),
     (("response_to",), _response),
-    (("vx", "vy", "vz"), lambda o: _velocity(o, water=False)),
+    (("vx", "vy", "vz"), _velocity),
     (("x", "y", "z"), _position),
 )
 
