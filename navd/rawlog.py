@@ -300,7 +300,7 @@ def read_file(path: str, chunk: int = 1 << 20) -> tuple[list[Record], RawLogRead
 
 
 class RawLogWriter:
-    """Append records to an open binary file, one ``write`` each (crash safe)."""
+    """Append records to an open binary file, one ``write`` a call (crash safe)."""
 
     def __init__(self, fh: BinaryIO, streams: list[StreamInfo] | None = None,
                  meta: dict[str, Any] | None = None, *, unbuffered: bool = False) -> None:
