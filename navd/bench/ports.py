@@ -39,6 +39,11 @@ Now = Callable[[], float]
 
 MAX_BUFFER = 64 * 1024  # device bytes waiting for the reader (a real UART FIFO is far smaller)
 MAX_LOG = 2_000_000  # write-log entries kept (about 5 h of a 100 Hz stream)
+#: how long after its last write a pty's empty FIONREAD is believed at an unplug: a
+#: write reaches the slave's line discipline (what FIONREAD counts, and what the
+#: host's select sees) through the kernel's flip buffer, pushed by a worker thread a
+#: moment later; closing the master first discards it uncounted
+SETTLE_S = 0.05
 
 
 @dataclass
@@ -97,6 +102,7 @@ class PtyPort:
         self._watch: asyncio.Task[None] | None = None
         self._unplugging = False
         self._segs: deque[list[Any]] = deque()  # [nbytes, injected] of what _buf holds
+        self._last_write = -float("inf")  # time.monotonic() of the last write to the kernel
         self.connected = False
 
     # ------------------------------------------------------------------ life cycle
@@ -179,9 +185,12 @@ class PtyPort:
             os.close(fd)
 
     async def _drain(self, timeout_s: float) -> int:
-        loop = asyncio.get_running_loop()
-        deadline = loop.time() + timeout_s
-        while (n := self.unread()) and loop.time() < deadline:
+        """Until the host has read everything (an empty FIONREAD ``SETTLE_S`` after the
+        last write) or ``timeout_s``; the bytes still unread."""
+        deadline = time.monotonic() + timeout_s
+        while (n := self.unread()) or time.monotonic() - self._last_write < SETTLE_S:
+            if time.monotonic() >= deadline:
+                break
             await asyncio.sleep(0.005)  # poll period of a level we cannot await
         return n
 
@@ -224,6 +233,7 @@ class PtyPort:
                     return
                 raise
             self.stats.wrote(t, n)
+            self._last_write = time.monotonic()
             self._account(n)
             del self._buf[:n]
         loop = asyncio.get_running_loop()

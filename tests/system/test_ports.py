@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import os
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 import serial
 import serial_asyncio_fast
 
-from navd.bench.ports import PtyPort, TcpServerPort
+from navd.bench.ports import SETTLE_S, PtyPort, TcpServerPort
 from tests.system.conftest import open_fds
 
 pytestmark = pytest.mark.timeout(30)
@@ -88,6 +89,36 @@ def test_pty_writes_only_to_an_open_peer_and_survives_restart(tmp_path: Path) ->
         finally:
             await port.stop()
         assert not port.path.exists()
+
+    asyncio.run(main())
+
+
+def test_an_unplug_waits_for_the_last_write_to_settle(tmp_path: Path) -> None:
+    """A write reaches the slave's FIONREAD through the kernel's flip buffer a moment
+    later: an unplug right after a write must not take an empty FIONREAD for "all
+    read" and close the master on bytes still in flight (uncounted: a fault run saw
+    one 83-byte IMU frame vanish so). It waits ``SETTLE_S`` after the last write; what
+    the host has not read by then is counted as discarded at close."""
+
+    async def main() -> None:
+        connected = asyncio.Event()
+        port = PtyPort(tmp_path / "dev", lambda d, t: None)
+        port.on_connect = connected.set
+        await port.start()
+        try:
+            tr, rx = await _open_serial(port.path)
+            async with asyncio.timeout(5):
+                await connected.wait()
+            assert port.write(b"frame")
+            t0 = time.monotonic()
+            unread = await port.unplug(drain_timeout_s=1.0)
+            assert time.monotonic() - t0 >= SETTLE_S
+            assert bytes(rx.data) == b"frame"  # read while the unplug waited
+            assert unread == 0
+            assert port.stats.discarded_at_close == 0
+            tr.close()
+        finally:
+            await port.stop()
 
     asyncio.run(main())
 
