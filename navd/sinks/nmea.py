@@ -53,7 +53,6 @@ INVALID_FLAG_NAMES: Final = ("INVALID", "NO_SOLUTION", "NOT_INITIALIZED", "NOT_I
                              "UNINITIALIZED")
 _IMU_TIMEOUT: Final = int(NavFlags.IMU_TIMEOUT)
 _DEAD_RECKONING: Final = int(NavFlags.DEAD_RECKONING)
-_MAX_BODY_BYTES: Final = MAX_SENTENCE_BYTES - 6  # "$", "*hh", CR LF
 
 
 @dataclass(frozen=True, slots=True)
@@ -155,24 +154,42 @@ def _never_fixed(sol: Any) -> bool:
 
 # --------------------------------------------------------------------------- framing
 
+def _xor(data: bytes) -> int:
+    """XOR of the bytes: ``data`` read as one integer and folded in halves onto its low
+    byte (seven big-integer steps for a sentence, not a Python step per byte)."""
+    x = int.from_bytes(data, "little")
+    while x >> 1024:  # over 128 bytes (an over-long body's error message): fold blocks
+        x = (x & _BITS_1024) ^ (x >> 1024)
+    x ^= x >> 512
+    x ^= x >> 256
+    x ^= x >> 128
+    x ^= x >> 64
+    x ^= x >> 32
+    x ^= x >> 16
+    x ^= x >> 8
+    return x & 0xFF
+
+
+_BITS_1024: Final = (1 << 1024) - 1
+
+
 def checksum(body: str) -> str:
     """XOR of every character of ``body`` (between ``$`` and ``*``), 2 upper-case hex."""
-    x = 0
-    for ch in body.encode("ascii"):
-        x ^= ch
-    return f"{x:02X}"
+    return f"{_xor(body.encode('ascii')):02X}"
+
+
+def _framed(body: bytes) -> bytes:
+    """``$body*hh\\r\\n``; raises ``ValueError`` past 82 bytes (a bug in a formatter)."""
+    sentence = b"$%b*%02X\r\n" % (body, _xor(body))
+    if len(sentence) > MAX_SENTENCE_BYTES:
+        raise ValueError(f"NMEA sentence longer than {MAX_SENTENCE_BYTES} bytes: "
+                         f"{sentence.decode('ascii')!r}")
+    return sentence
 
 
 def frame(body: str) -> str:
     """``$body*hh\\r\\n``; raises ``ValueError`` past 82 bytes (a bug in a formatter)."""
-    sentence = f"${body}*{checksum(body)}\r\n"
-    if len(sentence) > MAX_SENTENCE_BYTES:
-        raise _too_long(sentence)
-    return sentence
-
-
-def _too_long(sentence: str) -> ValueError:
-    return ValueError(f"NMEA sentence longer than {MAX_SENTENCE_BYTES} bytes: {sentence!r}")
+    return _framed(body.encode("ascii")).decode("ascii")
 
 
 def _position(lat: float, lon: float) -> str:
@@ -200,7 +217,12 @@ def _position(lat: float, lon: float) -> str:
 def hdop(fix: Fix, ref_m: float = HDOP_REF_M) -> float | None:
     """A pseudo-HDOP from the covariance: horizontal RMS / ``ref_m``, in [0.5, 99.9]."""
     rms = fix.h_rms_m
-    return None if rms is None else max(0.5, min(99.9, rms / ref_m))
+    return None if rms is None else _hdop(rms, ref_m)
+
+
+def _hdop(rms: float, ref_m: float) -> float:
+    """``hdop`` of a horizontal RMS error (a NaN gives 99.9)."""
+    return max(0.5, min(99.9, rms / ref_m))
 
 
 def _sentence(name: str, fix: Fix, utc: datetime, profile: Profile = "ardupilot",
@@ -302,34 +324,23 @@ class NmeaEncoder:
         pos = None if valid else ",,,"  # lat,N,lon,E
         kn = kmh = cog = ""  # RMC and VTG: speed over ground (knots, km/h), course
         vtg_mode = "N"
-        rms = None  # horizontal RMS error (``Fix.h_rms_m``): GGA's HDOP and GST
-        var_n = var_e = 0.0  # the variances behind it, max(var, 0.0) (a NaN kept)
+        rms = None  # horizontal RMS error: GGA's HDOP and GST
         if valid:
-            vn, ve = fix.vn_m_s, fix.ve_m_s
-            if vn is not None and ve is not None:
-                sog = math.hypot(vn, ve)
+            sog = fix.speed_m_s
+            if sog is not None:
                 x = sog * KNOTS_PER_M_S
                 kn = f"{x if x < 999.0 else 999.0:.3f}"
                 x = sog * 3.6
                 kmh = f"{x if x < 1999.0 else 1999.0:.3f}"
-                x = math.degrees(math.atan2(ve, vn)) % 360.0
+                x = fix.course_deg
                 cog = f"{x if x < 9999.0 else 9999.0:.2f}"
                 vtg_mode = "A"
-            v_n, v_e = fix.var_n, fix.var_e
-            if v_n is not None and v_e is not None:
-                var_n = 0.0 if v_n < 0.0 else v_n
-                var_e = 0.0 if v_e < 0.0 else v_e
-                rms = math.sqrt(var_n + var_e)
+            rms = fix.h_rms_m
         out: list[bytes] = []
         for name in self.sentences:
             if name == "GGA":
                 if valid:
-                    if rms is None:
-                        h = 1.0
-                    else:  # hdop(): max(0.5, min(99.9, rms / ref))
-                        h = rms / self.hdop_ref_m
-                        h = h if h < 99.9 else 99.9
-                        h = h if h > 0.5 else 0.5
+                    h = 1.0 if rms is None else _hdop(rms, self.hdop_ref_m)
                     if pos is None:
                         pos = _position(lat, lon)  # type: ignore[arg-type]
                     a = fix.alt_m
@@ -358,6 +369,7 @@ class NmeaEncoder:
                 if rms is None:
                     body = f"{talker}GST,{hhmmss},,,,,,,"
                 else:
+                    var_n, var_e = max(fix.var_n, 0.0), max(fix.var_e, 0.0)  # type: ignore[type-var]
                     smaj, smin, orient = error_ellipse(var_n, var_e, fix.cov_ne or 0.0)
                     rms_, smaj, smin, orient, sd_n, sd_e = [x if x < 9999.0 else 9999.0 for x in (
                         rms, smaj, smin, orient, math.sqrt(var_n), math.sqrt(var_e))]
@@ -374,18 +386,5 @@ class NmeaEncoder:
                         "00,00")
             else:
                 continue
-            raw = body.encode("ascii")
-            if len(raw) > _MAX_BODY_BYTES:
-                raise _too_long(f"${body}*{checksum(body)}\r\n")
-            # ``checksum``, the XOR of the bytes: the body read as one integer (76 bytes
-            # at most, < 2**1024) folded in halves onto its low byte
-            cs = int.from_bytes(raw, "little")
-            cs ^= cs >> 512
-            cs ^= cs >> 256
-            cs ^= cs >> 128
-            cs ^= cs >> 64
-            cs ^= cs >> 32
-            cs ^= cs >> 16
-            cs ^= cs >> 8
-            out.append(b"$%b*%02X\r\n" % (raw, cs & 0xFF))
+            out.append(_framed(body.encode("ascii")))
         return out
