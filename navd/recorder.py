@@ -210,11 +210,9 @@ class Recorder:
             self.status.bytes_dropped += nbytes
             self._stop(exc)
             return False
-        status, written = self.status, writer.bytes_written
-        status.records_written += 1
-        status.bytes_written += written - self._counted
-        self._counted = written
-        if self.rotate_bytes and written >= self.rotate_bytes:
+        self.status.records_written += 1
+        self._count_bytes()
+        if self.rotate_bytes and writer.bytes_written >= self.rotate_bytes:
             self._rotate()
         return True
 
