@@ -97,15 +97,8 @@ class MeasurementQueue:
         self.maxlen = maxlen
         self.dropped = 0
 
-    def put(self, m: Measurement) -> None:
-        """Append ``m`` (never blocks)."""
-        if len(self._q) >= self.maxlen:
-            self._q.popleft()
-            self.dropped += 1
-        self._q.append(m)
-
     def put_all(self, ms: list[Measurement]) -> None:
-        """``put`` each of ``ms``, in order (what was oldest goes first when full)."""
+        """Append ``ms`` in order (never blocks); past ``maxlen`` the oldest are dropped."""
         q = self._q
         q.extend(ms)
         over = len(q) - self.maxlen

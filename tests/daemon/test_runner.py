@@ -16,17 +16,18 @@ def _depth(i: int) -> DepthSample:
 
 
 @pytest.mark.parametrize(("maxlen", "batches"), [(4, [3, 0, 2, 5, 1]), (3, [7]), (10, [2, 2])])
-def test_put_all_is_put_one_by_one(maxlen: int, batches: list[int]) -> None:
-    """A batch keeps the order and drops the oldest exactly as single puts do."""
-    one, many = MeasurementQueue(maxlen), MeasurementQueue(maxlen)
+def test_put_all_keeps_the_newest_in_order(maxlen: int, batches: list[int]) -> None:
+    """Batches keep their order; past ``maxlen`` the oldest are dropped and counted."""
+    queue = MeasurementQueue(maxlen)
     n = itertools.count()
+    everything: list[DepthSample] = []
     for size in batches:
         batch = [_depth(next(n)) for _ in range(size)]
-        for m in batch:
-            one.put(m)
-        many.put_all(batch)
-        assert (len(many), many.dropped) == (len(one), one.dropped)
-    assert many.drain() == one.drain()
+        everything += batch
+        queue.put_all(batch)
+        assert len(queue) == min(len(everything), maxlen)
+        assert queue.dropped == max(0, len(everything) - maxlen)
+    assert queue.drain() == everything[-maxlen:]
 
 
 class _Adapter:
