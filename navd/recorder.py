@@ -198,18 +198,13 @@ class Recorder:
             self._rotate()
         writer = self._writer
         if writer is None:
-            self.status.records_dropped += 1
-            self.status.bytes_dropped += nbytes
-            return False
+            return self._drop(nbytes)
         try:
             writer.write(blob)
             if self.fsync != "never":
                 self._maybe_fsync(force=self.fsync == "always", now=now)
         except OSError as exc:
-            self.status.records_dropped += 1
-            self.status.bytes_dropped += nbytes
-            self._stop(exc)
-            return False
+            return self._drop(nbytes, exc)
         self.status.records_written += 1
         self._count_bytes()
         if self.rotate_bytes and writer.bytes_written >= self.rotate_bytes:
@@ -223,12 +218,18 @@ class Recorder:
             op(self._writer)
             self._maybe_fsync(force=self.fsync == "always")
         except OSError as exc:
-            self.status.records_dropped += 1
-            self.status.bytes_dropped += nbytes
-            self._stop(exc)
-            return False
+            return self._drop(nbytes, exc)
         self._count_bytes()
         return True
+
+    def _drop(self, nbytes: int, exc: OSError | None = None) -> bool:
+        """Count one record dropped (``nbytes`` of device data in it); ``exc``, the I/O
+        error that lost it, stops recording. Returns False (what ``data`` returns)."""
+        self.status.records_dropped += 1
+        self.status.bytes_dropped += nbytes
+        if exc is not None:
+            self._stop(exc)
+        return False
 
     def _count_bytes(self) -> None:
         if self._writer is not None:
