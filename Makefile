@@ -1,7 +1,9 @@
 # Two entry points for a fresh clone:
 #   make bench   set up and run the main job (the simulated bench)
 #   make test    set up and run the whole test suite
-PY      ?= python3
+# the interpreter for .venv: the distribution's python3 where it can make a venv, as it
+# is the faster build (tools/pick-python says why); `make PY=...` picks another
+PY      ?= $(shell sh tools/pick-python || echo python3)
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed

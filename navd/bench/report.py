@@ -184,7 +184,8 @@ def table(r: dict[str, Any]) -> str:
               f"  VmRSS    {_fmt(d.get('vmrss_mb'), '.1f')} MB   "
               f"VmHWM {_fmt(d.get('vmhwm_mb'), '.1f')} MB",
               f"  exit     {d.get('exit_code')} after SIGTERM "
-              f"({_fmt(d.get('stop_s'), '.2f')} s)"]
+              f"({_fmt(d.get('stop_s'), '.2f')} s)",
+              f"  python   {d.get('python', '-')}"]
     m = r.get("machine") or {}
     if m.get("probe_ran"):
         cpus = m.get("daemon_cpus") or []

@@ -19,7 +19,9 @@ import contextlib
 import json
 import math
 import os
+import platform
 import shutil
+import sys
 import tempfile
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
@@ -326,7 +328,9 @@ def build_report(run: BenchRun) -> dict[str, Any]:
                    "idle_loop_cpu_percent": run.idle_loop.cpu_percent if run.idle_loop
                    else None,
                    "vmrss_mb": b.vmrss_kb / 1024, "vmhwm_mb": b.vmhwm_kb / 1024,
-                   "exit_code": run.daemon.exit_code, "stop_s": run.daemon.stop_s},
+                   "exit_code": run.daemon.exit_code, "stop_s": run.daemon.stop_s,
+                   # the daemon runs on the bench's own interpreter (its build matters)
+                   "python": f"{platform.python_version()} {os.path.realpath(sys.executable)}"},
         "devices": {n: d.summary() for n, d in run.devices.items()},
         "daemon_bytes_rx": _bytes_rx(lst.json.last),
         "machine": {**run.stalls.summary(), "daemon_cpus": sorted(run.daemon.cpus or [])},

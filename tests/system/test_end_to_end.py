@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -107,6 +109,12 @@ def test_sigterm_exits_zero_promptly(relay_run: tuple[BenchRun, Any]) -> None:
     assert d["exit_code"] == 0
     assert d["stop_s"] is not None
     assert d["stop_s"] < 5.0
+
+
+def test_report_names_the_interpreter(relay_run: tuple[BenchRun, Any]) -> None:
+    version, path = relay_run[0].report["daemon"]["python"].split(" ", 1)
+    assert version == platform.python_version()
+    assert os.path.samefile(path, sys.executable)  # the venv's python is a link to it
 
 
 def test_raw_log_holds_every_byte(relay_run: tuple[BenchRun, Any]) -> None:
