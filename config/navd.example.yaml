@@ -44,6 +44,8 @@ origin:                         # origin of the local NED frame
 loop:
   rate_hz: 50
   batch_serial_reads: true      # read IMU and USBL once per tick (fewer wake-ups); the DVL on arrival
+  wake_every_tick: false        # false: every tick is stepped, but the loop wakes only for outputs,
+                                # the tick before each, new DVL/USBL data, and every 0.1 s at least
 
 fusion:
   mode: enhanced                # 'paper' (the published filter) or 'enhanced'

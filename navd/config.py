@@ -145,10 +145,17 @@ class LoopConfig:
     instead of on every chunk (``navd.io.links.ReadGate``): far fewer wake-ups,
     up to one period of extra latency for those two. The DVL is always read on
     arrival.
+
+    ``wake_every_tick``: wake for every tick. By default the loop steps every tick
+    but wakes only for those whose result is needed: an output epoch, the tick
+    before it (whose serial reads feed it), the tick after a DVL report or USBL
+    fix arrives, and at least every 0.1 s. The ticks in between are stepped at
+    the next wake-up, in order, with the same data (a replay is unchanged).
     """
 
     rate_hz: float = _num(50.0, 1.0, 1000.0)
     batch_serial_reads: bool = True
+    wake_every_tick: bool = False
 
 
 NmeaSentence = Literal["GGA", "RMC", "VTG", "HDT", "GST", "ZDA"]

@@ -7,11 +7,15 @@ Wiring (the only module besides ``cli`` that imports everything)::
     DeviceRunner(usbl)─┘        (bounded)      (Navigator)  └─> sd_notify watchdog
            └──────────── every byte ──> Recorder (raw log)
 
-The loop runs on a fixed grid ``t_k = t0 + k / rate``: at ``t_k`` it steps the
+The loop runs on a fixed grid ``t_k = t0 + k / rate``: tick ``t_k`` steps the
 navigator with every measurement received at or before ``t_k``. The grid's
 ``t0`` and rate go into the raw log, so ``navd replay`` steps the same grid
-and reproduces the live solution. The watchdog is fed from the loop only, so a
-stalled loop gets the service restarted.
+and reproduces the live solution. Every tick is stepped, but the loop wakes only
+for the ticks whose result is needed (``_next_wake``): an output epoch, the tick
+before it (its serial reads feed the epoch), the tick after a DVL report or USBL
+fix, and every ``WAKE_GAP_S`` at least; a wake-up steps the ticks in between
+first, in order. The watchdog is fed from the loop only, so a stalled loop gets
+the service restarted.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import gc
+import math
 import signal
 import time
 from typing import Any
@@ -54,6 +59,8 @@ RECORDER_RETRY_S = 2.0
 #: ``WARN_EVERY_S`` per device (with the counts since the last one)
 HEALTH_EVERY_S = 1.0
 WARN_EVERY_S = 10.0
+#: the loop wakes at least this often (serial reads, watchdog, health checks)
+WAKE_GAP_S = 0.1
 
 
 class Daemon:
@@ -68,6 +75,12 @@ class Daemon:
         self.navigator = Navigator(fusion, cfg.fusion_mode, self.origin)
         self.queue = MeasurementQueue()
         self.read_gate = ReadGate() if cfg.loop.batch_serial_reads else None
+        self._ticker: Ticker | None = None
+        self._wakes = 0  # the loop's wake-ups, once it has ended
+        self._lazy = not cfg.loop.wake_every_tick
+        self._t0 = 0.0
+        period = 1.0 / cfg.loop.rate_hz
+        self._wake_gap = max(1, int(WAKE_GAP_S / period + 1e-9))  # in ticks
         self.runners: dict[str, DeviceRunner] = {}
         self.recorder: Any = None
         self.notifier = Notifier()
@@ -132,11 +145,11 @@ class Daemon:
         rec = self.recorder
 
         def add(adapter: Any, opener: Any, backoff: Backoff | None = None,
-                idle_timeout_s: float | None = None) -> None:
+                idle_timeout_s: float | None = None, aiding: Any = None) -> None:
             name = adapter.name
             self.runners[name] = DeviceRunner(
                 adapter, opener, self.clock, self.queue, STREAM_IDS[name], rec, backoff,
-                idle_timeout_s=idle_timeout_s)
+                idle_timeout_s=idle_timeout_s, on_measurements=aiding)
 
         add(ImuAdapter(d.imu.rates), serial_opener(d.imu.port, d.imu.baudrate, self.read_gate))
         if d.dvl is not None:
@@ -144,11 +157,13 @@ class Daemon:
                 "speed_of_sound", "range_mode", "mounting_rotation_offset", "acoustic_enabled",
                 "dark_mode_enabled", "periodic_cycling_enabled") if getattr(d.dvl, k) is not None}
             add(DvlAdapter(wanted), tcp_opener(d.dvl.host, d.dvl.port),
-                Backoff(d.dvl.reconnect_min_s, d.dvl.reconnect_max_s), DVL_IDLE_RECONNECT_S)
+                Backoff(d.dvl.reconnect_min_s, d.dvl.reconnect_max_s), DVL_IDLE_RECONNECT_S,
+                aiding=self._dvl_arrived)
         if d.usbl is not None:
             u = d.usbl
             add(UsblAdapter(u.mode, u.beacon_id, u.interval_s, u.timeout_s, self._station_ned(),
-                            self.origin), serial_opener(u.port, u.baudrate, self.read_gate))
+                            self.origin), serial_opener(u.port, u.baudrate, self.read_gate),
+                aiding=self._wake_by)
 
     # ----------------------------------------------------------------- running
 
@@ -194,7 +209,7 @@ class Daemon:
             self.close()
             with contextlib.suppress(ValueError):
                 gc.callbacks.remove(self._gc_timer)
-        log.info("navd_stop", steps=self.steps, overruns=self.overruns,
+        log.info("navd_stop", steps=self.steps, wakes=self._wakes, overruns=self.overruns,
                  gc_max_pause_ms=round(self.gc_max_pause_ms, 2), gc_slow=self.gc_slow,
                  devices={name: {"bytes_rx": r.stats.bytes_rx,
                                  "bytes_unrecorded": r.stats.bytes_unrecorded}
@@ -243,19 +258,58 @@ class Daemon:
     async def _loop(self) -> None:
         """The fusion loop: ``_tick`` at each ``t_k``, run by the event loop as a timer
         callback (no task to wake and no future per tick: one pass of the event loop
-        per tick). Returns only by raising: what the tick itself could not contain."""
+        per wake-up, which steps every tick due since the last; ``_next_wake``).
+        Returns only by raising: what the tick itself could not contain."""
         loop = asyncio.get_running_loop()
         clock = self.clock
         t0 = clock.now()
         if self.recorder is not None:
             self.recorder.note({"event": "loop", "t0_ns": int(t0 * 1e9),
                                 "rate_hz": self.cfg.loop.rate_hz})
+        self._t0 = t0
         ticker = Ticker(loop, clock, t0, 1.0 / self.cfg.loop.rate_hz, self._tick,
-                         self._behind)
+                         self._behind, self._next_wake if self._lazy else None,
+                         self._after_wake)
+        self._ticker = ticker
         try:
             await ticker.start()
         finally:
             ticker.stop()
+            self._wakes = ticker.wakes
+            self._ticker = None
+
+    def _next_wake(self, k: int) -> int:
+        """The tick to wake at after tick ``k``: the one before the next output epoch
+        (its serial reads then feed that epoch), or ``k`` + the wake gap if sooner."""
+        due = self.sinks.next_due()
+        if due is None or due == -math.inf:  # an output that may want any epoch
+            return k + 1
+        j = k + self._wake_gap
+        if due < math.inf:
+            j = min(j, math.ceil((due - self._t0) * self.cfg.loop.rate_hz - 1e-6) - 1)
+        return max(k + 1, j)
+
+    def _wake_by(self, t_rx: float) -> None:
+        """A USBL fix (or DVL report) received at ``t_rx``: step and output it at the
+        first tick at or after it."""
+        if self._ticker is not None:
+            self._ticker.wake_by(t_rx)
+
+    def _dvl_arrived(self, t_rx: float) -> None:
+        """A DVL report: the serial ports are read now, as the tick after a wake-up
+        would have (the epoch that fuses the report has the IMU data up to it)."""
+        if self._lazy and self.read_gate is not None and self._ticker is not None:
+            try:
+                self.read_gate.release()
+            except Exception as exc:  # the loop's next wake-up reads them
+                log.error("read_error", error=repr(exc))
+        self._wake_by(t_rx)
+
+    def _after_wake(self) -> None:
+        """After a wake-up's ticks: read the held serial links, feed the watchdog."""
+        if self.read_gate is not None:
+            self.read_gate.release()  # the serial devices' bytes since the last wake-up
+        self.notifier.ping_if_due()
 
     def _behind(self, k: int, late_s: float, behind: int) -> int:
         """The loop is ``late_s`` behind tick ``k`` (a stall, an overload, a suspend):
@@ -272,8 +326,8 @@ class Daemon:
         return k + behind
 
     def _tick(self, t_k: float) -> None:
-        """One epoch at ``t_k``: step the navigator, emit, read the held serial links."""
-        nav, sinks, gate = self.navigator, self.sinks, self.read_gate
+        """One epoch at ``t_k``: step the navigator, emit."""
+        nav, sinks = self.navigator, self.sinks
         try:
             for m in self.queue.drain():
                 nav.add(m)
@@ -287,9 +341,6 @@ class Daemon:
             self.loop_errors += 1
             if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
                 log.error("loop_error", error=repr(exc), count=self.loop_errors)
-        if gate is not None:
-            gate.release()  # the serial devices' bytes since the last tick: read now
-        self.notifier.ping_if_due()
         if t_k >= self._next_health:
             self._next_health = t_k + HEALTH_EVERY_S
             self._health(t_k)
@@ -301,7 +352,9 @@ class Daemon:
         return c
 
     def _counters(self) -> dict[str, Any]:
-        c: dict[str, Any] = {"steps": self.steps, "overruns": self.overruns,
+        ticker = self._ticker
+        c: dict[str, Any] = {"steps": self.steps, "wakes": ticker.wakes if ticker else 0,
+                             "overruns": self.overruns,
                              "queue_dropped": self.queue.dropped,
                              "loop_errors": self.loop_errors, "tasks": self._tasks_n,
                              "task_restarts": self.task_restarts,

@@ -14,6 +14,7 @@ import asyncio
 import contextlib
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -124,8 +125,11 @@ class DeviceRunner:
                  stream_id: int, recorder: Recorder | None = None,
                  backoff: Backoff | None = None, open_timeout_s: float = 2.0,
                  idle_timeout_s: float | None = None,
-                 max_tx_buffer: int = MAX_TX_BUFFER) -> None:
+                 max_tx_buffer: int = MAX_TX_BUFFER,
+                 on_measurements: Callable[[float], None] | None = None) -> None:
         self.adapter = adapter
+        #: told the ``t_rx`` of each chunk that gave measurements (after they are queued)
+        self.on_measurements = on_measurements
         self._opener = opener
         self._clock = clock
         self._queue = queue
@@ -177,6 +181,8 @@ class DeviceRunner:
         if measurements:
             self._queue.put_all(measurements)
             stats.last_measurement_rx = t_rx  # each measurement of a chunk has its t_rx
+            if self.on_measurements is not None:
+                self.on_measurements(t_rx)
         if replies:
             self._send(replies)
 

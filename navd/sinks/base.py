@@ -168,6 +168,11 @@ class RateGate:
         self.period = 1.0 / rate_hz
         self._next: float | None = None
 
+    @property
+    def next_due(self) -> float:
+        """The time of the next slot (-inf before the first epoch: due at once)."""
+        return -math.inf if self._next is None else self._next - 1e-9
+
     def peek(self, now: float) -> bool:
         """True if ``due(now)`` would be, without scheduling anything."""
         return self._next is None or now >= self._next - 1e-9
@@ -209,6 +214,23 @@ class FanOut:
             except Exception:
                 return True
         return False
+
+    def next_due(self) -> float | None:
+        """The earliest time at which some sink's rate would next send an epoch (its
+        ``next_due()``), or None if a sink has no such time: every epoch may be one.
+        An epoch an aiding measurement triggers (``wants``) is not foreseen here."""
+        due = math.inf
+        for sink in self.sinks:
+            next_due = getattr(sink, "next_due", None)
+            if next_due is None:
+                return None
+            try:
+                t = next_due()
+            except Exception:
+                return None
+            if t < due:
+                due = t
+        return due
 
     def emit(self, solution: Any, now: float) -> None:
         """Emit to each sink in turn."""

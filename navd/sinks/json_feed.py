@@ -266,6 +266,10 @@ class JsonUdpSink:
                             extra, trigger)
         return dumps(doc)
 
+    def next_due(self) -> float:
+        """When the rate next lets an epoch through (``FanOut.next_due``)."""
+        return self.gate.next_due
+
     def wants(self, t: float, aiding_taken: int | None = None) -> bool:
         """True if ``emit`` would send for an epoch at ``t`` whose solution has used
         ``aiding_taken`` aiding measurements (``FanOut.wants``)."""

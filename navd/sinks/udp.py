@@ -152,6 +152,10 @@ class NmeaUdpSink:
         """The sender's counters."""
         return self.sender.stats
 
+    def next_due(self) -> float:
+        """When the rate next lets an epoch through (``FanOut.next_due``)."""
+        return self.gate.next_due
+
     def wants(self, t: float, aiding_taken: int | None = None) -> bool:
         """True if a burst is due for an epoch at ``t`` (``FanOut.wants``)."""
         return self.gate.peek(t)

@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import pytest
 
-from navd.clock import ManualClock
+from navd.clock import ManualClock, MonotonicClock
 from navd.io.ticker import Ticker
 
 pytestmark = pytest.mark.timeout(20)
@@ -99,3 +99,81 @@ def test_what_a_tick_raises_ends_the_schedule_through_the_start_future() -> None
     assert ticks == pytest.approx([PERIOD, 2 * PERIOD])
     assert isinstance(err, RuntimeError)
     assert "bug" in str(err)
+
+
+def _run_lazy(n_ticks: int, next_wake: Callable[[int], int],
+              on_tick: Callable[[Ticker, int, float], None] | None = None,
+              before: Callable[[Ticker, float], None] | None = None,
+              ) -> tuple[list[float], list[list[int]], int]:
+    """Tick on the real monotonic clock until ``n_ticks`` ran, waking as ``next_wake``
+    says. Returns the tick times (from t0), the ticks each wake-up ran (``after`` closes
+    a wake-up's list), and the wake-ups counted by the ticker."""
+    ticks: list[float] = []
+    batches: list[list[int]] = [[]]
+
+    async def main() -> int:
+        loop = asyncio.get_running_loop()
+        clock = MonotonicClock()
+        t0 = clock.now()
+        done = loop.create_future()
+        ticker: Ticker
+
+        def tick(t_k: float) -> None:
+            k = round((t_k - t0) / PERIOD)
+            ticks.append(t_k - t0)
+            batches[-1].append(k)
+            if on_tick is not None:
+                on_tick(ticker, k, t_k)
+            if len(ticks) == n_ticks and not done.done():
+                done.set_result(None)
+
+        def after() -> None:
+            batches.append([])
+
+        ticker = Ticker(loop, clock, t0, PERIOD, tick, lambda k, late, n: k,
+                        next_wake=next_wake, after=after)
+        failed = ticker.start()
+        if before is not None:
+            before(ticker, t0)
+        await asyncio.wait([failed, done], timeout=10, return_when=asyncio.FIRST_COMPLETED)
+        ticker.stop()
+        assert not failed.done(), failed.exception()
+        return ticker.wakes
+
+    wakes = asyncio.run(main())
+    return ticks, [b for b in batches if b], wakes
+
+
+def test_a_wake_up_steps_every_tick_due_since_the_last_in_order() -> None:
+    ticks, batches, wakes = _run_lazy(13, lambda k: k + 3)
+    assert ticks == pytest.approx([k * PERIOD for k in range(1, 14)])  # none left out
+    # woken for ticks 1, 4, 7, 10, 13 (or fewer, later, on a stalled machine): each
+    # wake-up ran the ticks due since the one before, oldest first
+    assert [k for b in batches for k in b] == list(range(1, 14))
+    assert batches[0] == [1]
+    assert wakes <= 5
+    assert all(len(b) >= 3 for b in batches[1:])
+
+
+def test_wake_by_brings_the_next_wake_up_forward_to_the_tick_at_or_after_it() -> None:
+    # armed for tick 1, then for tick 101: the arrival at 3.5 periods wakes tick 4
+    def before(ticker: Ticker, t0: float) -> None:
+        ticker.wake_by(t0 + 3.5 * PERIOD)  # later than the armed tick 1: no change
+        ticker.wake_by(t0 + 200 * PERIOD)
+
+    def on_tick(ticker: Ticker, k: int, t_k: float) -> None:
+        if k == 1:
+            asyncio.get_running_loop().call_soon(ticker.wake_by, t_k + 2.5 * PERIOD)
+
+    _, batches, wakes = _run_lazy(4, lambda k: k + 100, on_tick, before)
+    assert batches[:2] == [[1], [2, 3, 4]]
+    assert wakes == 2
+
+
+def test_wake_by_from_inside_a_tick_is_taken_when_the_next_wake_up_is_armed() -> None:
+    def on_tick(ticker: Ticker, k: int, t_k: float) -> None:
+        if k == 2:
+            ticker.wake_by(t_k + 0.1 * PERIOD)  # the next tick, not tick 102
+
+    _, batches, _ = _run_lazy(3, lambda k: k + 100 if k >= 2 else k + 1, on_tick)
+    assert batches == [[1], [2], [3]]

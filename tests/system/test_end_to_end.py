@@ -111,6 +111,16 @@ def test_sigterm_exits_zero_promptly(relay_run: tuple[BenchRun, Any]) -> None:
     assert d["stop_s"] < 5.0
 
 
+def test_the_loop_steps_every_tick_and_wakes_for_fewer(relay_run: tuple[BenchRun, Any]) -> None:
+    run = relay_run[0]
+    c = run.listener.json.last["counters"]
+    hz = run.report["loop_hz"]
+    assert c["steps"] > 0.8 * RUN_S * hz  # the 50 Hz grid, every tick stepped
+    # woken for each 10 Hz output epoch and the tick before it, and the tick after each
+    # DVL report (8 Hz) or USBL fix: about 34 of the 50 ticks a second, never all
+    assert 0.3 * c["steps"] < c["wakes"] < 0.8 * c["steps"]
+
+
 def test_report_names_the_interpreter(relay_run: tuple[BenchRun, Any]) -> None:
     version, path = relay_run[0].report["daemon"]["python"].split(" ", 1)
     assert version == platform.python_version()
