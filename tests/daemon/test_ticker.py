@@ -104,11 +104,14 @@ def test_what_a_tick_raises_ends_the_schedule_through_the_start_future() -> None
 def _run_lazy(n_ticks: int, next_wake: Callable[[int], int],
               on_tick: Callable[[Ticker, int, float], None] | None = None,
               before: Callable[[Ticker, float], None] | None = None,
-              ) -> tuple[list[float], list[list[int]], int]:
+              ) -> tuple[list[float], list[float], list[list[int]], int]:
     """Tick on the real monotonic clock until ``n_ticks`` ran, waking as ``next_wake``
-    says. Returns the tick times (from t0), the ticks each wake-up ran (``after`` closes
-    a wake-up's list), and the wake-ups counted by the ticker."""
+    says. Returns the tick times and the times they ran (both from t0), the ticks each
+    wake-up ran (``after`` closes a wake-up's list), and the wake-ups the ticker
+    counted. The assertions allow for the machine's stalls (up to ~0.15 s here), which
+    merge wake-ups: a stalled one runs every tick then due."""
     ticks: list[float] = []
+    ran: list[float] = []
     batches: list[list[int]] = [[]]
 
     async def main() -> int:
@@ -121,6 +124,7 @@ def _run_lazy(n_ticks: int, next_wake: Callable[[int], int],
         def tick(t_k: float) -> None:
             k = round((t_k - t0) / PERIOD)
             ticks.append(t_k - t0)
+            ran.append(clock.now() - t0)
             batches[-1].append(k)
             if on_tick is not None:
                 on_tick(ticker, k, t_k)
@@ -141,33 +145,40 @@ def _run_lazy(n_ticks: int, next_wake: Callable[[int], int],
         return ticker.wakes
 
     wakes = asyncio.run(main())
-    return ticks, [b for b in batches if b], wakes
+    return ticks, ran, [b for b in batches if b], wakes
 
 
 def test_a_wake_up_steps_every_tick_due_since_the_last_in_order() -> None:
-    ticks, batches, wakes = _run_lazy(13, lambda k: k + 3)
+    ticks, ran, batches, wakes = _run_lazy(13, lambda k: k + 3)
     assert ticks == pytest.approx([k * PERIOD for k in range(1, 14)])  # none left out
     # woken for ticks 1, 4, 7, 10, 13 (or fewer, later, on a stalled machine): each
-    # wake-up ran the ticks due since the one before, oldest first
+    # wake-up ran the ticks due since the one before, oldest first, none before its time
     assert [k for b in batches for k in b] == list(range(1, 14))
-    assert batches[0] == [1]
     assert wakes <= 5
     assert all(len(b) >= 3 for b in batches[1:])
+    assert all(r >= t - 1e-6 for r, t in zip(ran, ticks, strict=True))
+
+
+# Without the wake_by under test, tick 2 would wait for tick 101 (1 s): a stall of the
+# machine delays it by far less.
+LATE = 50 * PERIOD
 
 
 def test_wake_by_brings_the_next_wake_up_forward_to_the_tick_at_or_after_it() -> None:
-    # armed for tick 1, then for tick 101: the arrival at 3.5 periods wakes tick 4
-    def before(ticker: Ticker, t0: float) -> None:
-        ticker.wake_by(t0 + 3.5 * PERIOD)  # later than the armed tick 1: no change
+    def before(ticker: Ticker, t0: float) -> None:  # armed for tick 1: neither delays it
+        ticker.wake_by(t0 + 3.5 * PERIOD)
         ticker.wake_by(t0 + 200 * PERIOD)
 
     def on_tick(ticker: Ticker, k: int, t_k: float) -> None:
-        if k == 1:
+        if k == 1:  # after tick 1 the wake-up is armed for tick 101: this asks for tick 4
             asyncio.get_running_loop().call_soon(ticker.wake_by, t_k + 2.5 * PERIOD)
 
-    _, batches, wakes = _run_lazy(4, lambda k: k + 100, on_tick, before)
-    assert batches[:2] == [[1], [2, 3, 4]]
-    assert wakes == 2
+    ticks, ran, batches, wakes = _run_lazy(4, lambda k: k + 100, on_tick, before)
+    assert ticks == pytest.approx([k * PERIOD for k in range(1, 5)])
+    assert ran[0] < LATE
+    assert ran[3] < LATE
+    assert wakes <= 2
+    assert batches[0][0] == 1
 
 
 def test_wake_by_from_inside_a_tick_is_taken_when_the_next_wake_up_is_armed() -> None:
@@ -175,5 +186,6 @@ def test_wake_by_from_inside_a_tick_is_taken_when_the_next_wake_up_is_armed() ->
         if k == 2:
             ticker.wake_by(t_k + 0.1 * PERIOD)  # the next tick, not tick 102
 
-    _, batches, _ = _run_lazy(3, lambda k: k + 100 if k >= 2 else k + 1, on_tick)
-    assert batches == [[1], [2], [3]]
+    ticks, ran, _, _ = _run_lazy(3, lambda k: k + 100 if k >= 2 else k + 1, on_tick)
+    assert ticks == pytest.approx([k * PERIOD for k in range(1, 4)])
+    assert ran[2] < LATE
