@@ -39,7 +39,7 @@ from navd.fusion.estimator import Navigator
 from navd.geodesy import LocalFrame
 from navd.io.links import Backoff, ReadGate, serial_opener, tcp_opener
 from navd.io.runner import DeviceRunner, MeasurementQueue
-from navd.io.ticker import Ticker
+from navd.io.ticker import Ticker, first_tick_at
 from navd.rawlog import StreamInfo
 from navd.sinks.base import build_sinks
 from navd.systemd import Notifier
@@ -79,8 +79,8 @@ class Daemon:
         self._wakes = 0  # the loop's wake-ups, once it has ended
         self._lazy = not cfg.loop.wake_every_tick
         self._t0 = 0.0
-        period = 1.0 / cfg.loop.rate_hz
-        self._wake_gap = max(1, int(WAKE_GAP_S / period + 1e-9))  # in ticks
+        self._period = 1.0 / cfg.loop.rate_hz
+        self._wake_gap = max(1, int(WAKE_GAP_S / self._period + 1e-9))  # in ticks
         self.runners: dict[str, DeviceRunner] = {}
         self.recorder: Any = None
         self.notifier = Notifier()
@@ -267,7 +267,7 @@ class Daemon:
             self.recorder.note({"event": "loop", "t0_ns": int(t0 * 1e9),
                                 "rate_hz": self.cfg.loop.rate_hz})
         self._t0 = t0
-        ticker = Ticker(loop, clock, t0, 1.0 / self.cfg.loop.rate_hz, self._tick,
+        ticker = Ticker(loop, clock, t0, self._period, self._tick,
                          self._behind, self._next_wake if self._lazy else None,
                          self._after_wake)
         self._ticker = ticker
@@ -286,7 +286,7 @@ class Daemon:
             return k + 1
         j = k + self._wake_gap
         if due < math.inf:
-            j = min(j, math.ceil((due - self._t0) * self.cfg.loop.rate_hz - 1e-6) - 1)
+            j = min(j, first_tick_at(self._t0, self._period, due) - 1)
         return max(k + 1, j)
 
     def _wake_by(self, t_rx: float) -> None:

@@ -22,6 +22,12 @@ from collections.abc import Callable
 from navd.clock import Clock
 
 
+def first_tick_at(t0: float, period: float, t: float) -> int:
+    """The index of the first tick ``t0 + k * period`` at or after ``t`` (a time less
+    than a nanosecond-scale rounding past a tick counts as that tick)."""
+    return math.ceil((t - t0) / period - 1e-9)
+
+
 class Ticker:
     """Calls ``tick(t_k)`` for ``t_k = t0 + k * period`` (k >= 1), each in order, from
     the event loop's timer queue; then ``after()`` once per wake-up. A wake-up found
@@ -62,7 +68,7 @@ class Ticker:
 
     def wake_by(self, t: float) -> None:
         """Wake no later than the first tick at or after ``t``."""
-        j = max(self._k + 1, math.ceil((t - self._t0) / self._period - 1e-9))
+        j = max(self._k + 1, first_tick_at(self._t0, self._period, t))
         if self._handle is None:  # a tick is running (or stopped): taken when arming
             if self._want is None or j < self._want:
                 self._want = j
