@@ -95,8 +95,9 @@ class Ticker:
             t_k = t0 + k * period
             t_target = t0 + self._target * period  # ticks before it were left by design
             while True:
-                late = now() - t_k
-                if now() - max(t_k, t_target) > 5 * period and k > self._reported:
+                t = now()
+                late = t - t_k
+                if t - max(t_k, t_target) > 5 * period and k > self._reported:
                     n = int(late / period)  # ticks k .. k + n are all due
                     self._reported = k + n
                     k = self._behind(k, late, n)
